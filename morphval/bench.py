@@ -26,8 +26,12 @@ import numpy as np
 
 import controllers
 
-from . import batch, mjcf_util as mu, study
-from .simulate import simulate
+from .sim import batch
+
+from .systems import mjcf_util as mu
+
+from .studies import study
+from .sim.simulate import simulate
 from .systems import get
 
 LAWS = {"cart_pole": ("controlled_lagrangian", (1.0, 0.3)),

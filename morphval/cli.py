@@ -69,7 +69,7 @@ def progress(message: str) -> None:
 # ---------------------------------------------------------------------------
 # commands
 def cmd_model(args) -> int:
-    from .mjcf_util import compile_model
+    from .systems.mjcf_util import compile_model
 
     system = make_system(args.system, args.set)
     if args.variant not in system.variants:
@@ -88,7 +88,7 @@ def cmd_model(args) -> int:
 
 
 def cmd_crosscheck(args) -> int:
-    from . import crosscheck
+    from .checks import crosscheck
     from .report import crosscheck_table
 
     names = check_names(args.systems) or list(S.SYSTEMS)
@@ -101,7 +101,7 @@ def cmd_crosscheck(args) -> int:
 
 
 def cmd_errata(args) -> int:
-    from .errata import ERRATA
+    from .checks.errata import ERRATA
 
     doc = {"errata": [e.asdict() for e in ERRATA]}
     lines = [f"{len(ERRATA)} printed equations of chapters 3-6 that do not hold:"]
@@ -127,7 +127,7 @@ def parse_initial(system: S.System, form: str, items):
 
 def cmd_simulate(args) -> int:
     import controllers
-    from .simulate import simulate
+    from .sim.simulate import simulate
 
     system = make_system(args.system, args.set)
     if args.form == "morphed" and system.target is None:
@@ -156,7 +156,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_scenario(args) -> int:
-    from . import scenarios
+    from .studies import scenarios
     from .report import scenario_table
 
     table = scenarios.by_name()
@@ -172,7 +172,7 @@ def cmd_scenario(args) -> int:
 
 
 def cmd_study(args) -> int:
-    from . import study
+    from .studies import study
 
     if args.system not in S.SYSTEMS:
         raise BadInput(f"unknown system {args.system!r}; known: {', '.join(S.SYSTEMS)}")
@@ -213,8 +213,8 @@ def cmd_study(args) -> int:
 
 def cmd_render(args) -> int:
     import controllers
-    from . import render
-    from .simulate import simulate
+    from .output import render
+    from .sim.simulate import simulate
 
     system = make_system(args.system, args.set)
     if not args.output.endswith(".mp4"):
@@ -226,7 +226,7 @@ def cmd_render(args) -> int:
             if system.target is None:
                 raise BadInput(f"{system.name} does not morph; --side-by-side needs one of "
                                f"{', '.join(S.MORPHS)}")
-            from .study import closed_loop_laws
+            from .studies.study import closed_loop_laws
 
             target = S.SYSTEMS[system.target]()
             q0, qd0 = parse_initial(target, "dimensionless", args.ic)

@@ -14,7 +14,7 @@ import json
 import os
 import time
 
-from . import crosscheck
+from .checks import crosscheck
 
 
 def crosscheck_table(doc: dict) -> str:
@@ -92,7 +92,7 @@ def plot_scenarios(runs: list[tuple], path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .scenarios import dimensional
+    from .studies.scenarios import dimensional
 
     cols = 4
     rows = (len(runs) + cols - 1) // cols
@@ -117,8 +117,9 @@ def plot_scenarios(runs: list[tuple], path: str) -> None:
 
 def write_report(out: str, *, states: int = 100, log=print) -> bool:
     """Run every check, write the report into ``out``; True when all passed."""
-    from . import literature, scenarios
-    from .errata import ERRATA
+    from .checks import literature
+    from .studies import scenarios
+    from .checks.errata import ERRATA
 
     os.makedirs(out, exist_ok=True)
     t0 = time.time()
@@ -155,14 +156,14 @@ def write_report(out: str, *, states: int = 100, log=print) -> bool:
     with open(os.path.join(out, "literature.json"), "w") as f:
         json.dump({"models": lit}, f, indent=1)
     plot_scenarios(runs, os.path.join(out, "scenarios.png"))
-    from . import figures
+    from .output import figures
 
     figure_paths = figures.draw({sc.name: (sc, v, tr) for sc, v, tr in runs}, out)
     log("growth studies of the four morphs (MuJoCo, open and closed loop) ...")
     studies = run_studies(out, log)
     st_table = study_table(studies)
     print("\n" + st_table, flush=True)
-    from .controller_morphing import desired_mass_track
+    from .studies.controller_morphing import desired_mass_track
 
     track = desired_mass_track([2, 4, 6, 8, 9, 10, 20, 100, 1e3, 1e4])
     with open(os.path.join(out, "pendubot_desired_mass.json"), "w") as f:
@@ -182,7 +183,7 @@ def write_report(out: str, *, states: int = 100, log=print) -> bool:
 
 
 def run_studies(out: str, log) -> list[dict]:
-    from . import study
+    from .studies import study
     from .systems import MORPHS
 
     docs = []

@@ -5,7 +5,9 @@ python scripts/figures.py [OUT_DIR]   (default: figures/)
 import os
 import sys
 
-from morphval import figures, scenarios
+from morphval.output import figures
+
+from morphval.studies import scenarios
 
 out = sys.argv[1] if len(sys.argv) > 1 else "figures"
 os.makedirs(out, exist_ok=True)

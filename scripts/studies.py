@@ -6,7 +6,7 @@ after an interruption and finished points are kept.
 import os
 import sys
 
-from morphval import study
+from morphval.studies import study
 from morphval.systems import MORPHS, SYSTEMS
 
 out = sys.argv[1] if len(sys.argv) > 1 else "studies"

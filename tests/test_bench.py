@@ -18,8 +18,9 @@ def test_batched_closed_loop_is_bit_identical_to_single_rollouts():
     import numpy as np
 
     import controllers
-    from morphval import batch, systems
-    from morphval.simulate import simulate
+    from morphval.sim import batch
+    from morphval import systems
+    from morphval.sim.simulate import simulate
 
     system = systems.get("cart_pole")
     law = controllers.make("controlled_lagrangian", system, "full")

@@ -88,7 +88,7 @@ def test_study_json_contract(capsys, tmp_path):
 
 
 def test_render_writes_an_mp4(capsys, tmp_path):
-    from morphval import render
+    from morphval.output import render
 
     if not render.gl_available():
         pytest.skip("no GL context here")

@@ -3,10 +3,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from morphval import mjcf_util as mu
+from morphval.systems import mjcf_util as mu
 from morphval import systems as S
-from morphval.contact import slip_speed
-from morphval.simulate import simulate
+from morphval.sim.contact import slip_speed
+from morphval.sim.simulate import simulate
 
 #: Over 1 s, from (theta, r/phi) = (0.02, 0.05) with a heavy beam / arc (J = 5
 #: kg m^2), with the contact settings of mjcf_util (solref 0.001 s, elliptic

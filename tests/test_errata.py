@@ -1,7 +1,7 @@
 """Each erratum: the printed form provably fails and the corrected form holds."""
 import pytest
 
-from morphval.errata import ERRATA
+from morphval.checks.errata import ERRATA
 
 KINDS = {"typo", "sign", "error", "truncation"}
 

@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from morphval.errata import ERRATA
+from morphval.checks.errata import ERRATA
 
 LEDGER = pathlib.Path(__file__).resolve().parent / "ledger"
 SCRIPTS = sorted(p.name for p in LEDGER.glob("ch*.py"))

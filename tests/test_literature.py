@@ -1,7 +1,7 @@
 """Sections 3.1.2 and 3.2.2: the literature's models drift from a real rolling ball."""
 import pytest
 
-from morphval.literature import drift_table
+from morphval.checks.literature import drift_table
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from morphval import morph
+from morphval.checks import morph
 
 from conftest import MORPH_CASES
 

@@ -3,10 +3,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from morphval import crosscheck as cc
-from morphval import mjcf_util as mu
+from morphval.checks import crosscheck as cc
+from morphval.systems import mjcf_util as mu
 from morphval import systems as S
-from morphval.plant import MujocoPlant, reduction
+from morphval.sim.plant import MujocoPlant, reduction
 
 from conftest import SYSTEM_NAMES
 

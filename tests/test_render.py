@@ -8,9 +8,9 @@ MuJoCo's own renderer tests do.
 import numpy as np
 import pytest
 
-from morphval import render as R
-from morphval.morph import REFERENCE
-from morphval.simulate import simulate
+from morphval.output import render as R
+from morphval.checks.morph import REFERENCE
+from morphval.sim.simulate import simulate
 from morphval.systems import MORPHS, SYSTEMS
 
 iio = pytest.importorskip("imageio.v3")

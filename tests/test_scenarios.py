@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from morphval import scenarios as SC
+from morphval.studies import scenarios as SC
 
 SCENARIOS = SC.all_scenarios()
 

@@ -7,7 +7,7 @@ import pytest
 
 from controllers.base import Controller, ControllerSingularity
 from morphval import systems as S
-from morphval.simulate import simulate
+from morphval.sim.simulate import simulate
 
 from conftest import SYSTEM_NAMES
 

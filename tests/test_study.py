@@ -8,8 +8,8 @@ import time
 import numpy as np
 import pytest
 
-from morphval import study as ST
-from morphval.controller_morphing import desired_mass_track
+from morphval.studies import study as ST
+from morphval.studies.controller_morphing import desired_mass_track
 
 from conftest import MORPH_CASES
 
@@ -59,7 +59,7 @@ def test_same_settings_give_the_same_numbers(tmp_path):
 def test_killed_study_resumes_and_loses_nothing(tmp_path):
     """Kill a study after its first point is on disk; the restart computes only the rest."""
     out, values = str(tmp_path / "s"), [1.0, 3.0, 10.0, 30.0]
-    code = (f"from morphval import study; study.study('rotary_pendulum', values={values}, "
+    code = (f"from morphval.studies import study; study.study('rotary_pendulum', values={values}, "
             f"out={out!r}, workers=1)")
     proc = subprocess.Popen([sys.executable, "-c", code])
     points = os.path.join(out, "points")

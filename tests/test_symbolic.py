@@ -4,7 +4,7 @@ derived convergence order of each morph."""
 import pytest
 import sympy as sp
 
-from morphval import derivation as dv
+from morphval.checks import derivation as dv
 from morphval import systems as S
 
 from conftest import MORPH_CASES, SYSTEM_NAMES

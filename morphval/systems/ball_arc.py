@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import mjcf_util as mu
+from . import mjcf_util as mu
 from .ball_beam import BallBeamParams, check_ball
 from .base import ParameterError, Params, System, param
 

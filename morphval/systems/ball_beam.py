@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import mjcf_util as mu
+from . import mjcf_util as mu
 from .base import ParameterError, Params, System, param
 
 

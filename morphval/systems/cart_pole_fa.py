@@ -8,7 +8,7 @@ the dimensionless equations are eqs 6.4.3-6.4.6.
 """
 from __future__ import annotations
 
-from .. import mjcf_util as mu
+from . import mjcf_util as mu
 from .cart_pole import CartPole
 
 

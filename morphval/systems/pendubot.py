@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import mjcf_util as mu
+from . import mjcf_util as mu
 from .planar_arm import PlanarArm, arm_params
 
 PendubotParams = arm_params(

@@ -25,7 +25,7 @@ from __future__ import annotations
 import types
 from dataclasses import dataclass, make_dataclass
 
-from .. import mjcf_util as mu
+from . import mjcf_util as mu
 from .base import ParameterError, Params, System, param
 from .cart_pole import CartPoleParams
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import mjcf_util as mu
+from . import mjcf_util as mu
 from .base import Params, System, param
 from .cart_pole import CartPoleParams
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import mjcf_util as mu
+from . import mjcf_util as mu
 from .planar_arm import PlanarArm, arm_params
 
 TwoLinkParams = arm_params(

@@ -13,8 +13,8 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from . import mjcf_util as mu
-from .systems import System
+from ..systems import mjcf_util as mu
+from ..systems import System
 
 
 def closed_loop(system: System, law, q0, qd0, duration: float, *, nthread: int = 2):

@@ -27,7 +27,7 @@ from controllers.pendubot_ida_pbc import IdaPbcDimensionless, IdaPbcGainsN, IdaP
 from controllers.two_link_robust import (APPENDIX_F_LOAD, Load, RobustDimensionless, RobustFull,
                                          RobustMorphed)
 
-from . import systems as S
+from .. import systems as S
 from .scenarios import Scenario
 
 UPRIGHT = (math.pi / 2, 0.0)

@@ -15,8 +15,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from . import morph
-from .plant import MujocoPlant
-from .systems import MORPHS, SYSTEMS, System
+from ..sim.plant import MujocoPlant
+from ..systems import MORPHS, SYSTEMS, System
 
 #: The issue's bar for MuJoCo against the analytic M and bias. Measured worst
 #: cases are ~1e-12, set by the 1e-12 relative inertia given to point masses

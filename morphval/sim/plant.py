@@ -18,8 +18,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from . import mjcf_util as mu
-from .systems.base import System
+from ..systems import mjcf_util as mu
+from ..systems.base import System
 
 
 def reduction(model: mujoco.MjModel, n: int) -> np.ndarray:

@@ -29,8 +29,8 @@ import numpy as np
 
 from controllers.controlled_lagrangian import ROTARY_GAINS, CartPoleCL, CLGains, RotaryPendulumCL
 
-from . import systems as S
-from .simulate import Trajectory, simulate
+from .. import systems as S
+from ..sim.simulate import Trajectory, simulate
 
 #: |q - q_goal| below this (rad, or the form's length unit) counts as settled. The
 #: thesis's figures end with errors of ~1e-3; 0.02 is the usual 2 % band on

@@ -17,8 +17,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .plant import MujocoPlant
-from .systems import SYSTEMS, System
+from ..sim.plant import MujocoPlant
+from ..systems import SYSTEMS, System
 
 #: the growth values' reference length: P / reference = k7 (ball_arc), 1/k2 (others)
 REFERENCE = {"ball_arc": "R_o", "rotary_pendulum": "l", "pendubot": "L2", "two_link": "L2"}

@@ -16,7 +16,7 @@ import numpy as np
 
 from controllers import pendubot_ida_pbc as ida
 
-from .systems import SYSTEMS
+from ..systems import SYSTEMS
 
 Q2 = np.linspace(-np.pi, np.pi, 721)
 

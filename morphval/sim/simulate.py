@@ -38,9 +38,9 @@ from scipy.integrate import DOP853
 
 from controllers.base import ControllerSingularity
 
-from . import mjcf_util as mu
+from ..systems import mjcf_util as mu
 from .plant import reduction
-from .systems import SYSTEMS, System
+from ..systems import SYSTEMS, System
 
 ODE_RTOL, ODE_ATOL = 1e-11, 1e-12
 STATE_LIMIT = 1e6

@@ -55,11 +55,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco loads GL (STACK.md)
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import mjcf_util as mu  # noqa: E402
-from .morph import REFERENCE  # noqa: E402
-from .plant import reduction  # noqa: E402
-from .simulate import Trajectory, simulate  # noqa: E402
-from .systems import MORPHS, SYSTEMS, System  # noqa: E402
+from ..systems import mjcf_util as mu
+from ..checks.morph import REFERENCE  # noqa: E402
+from ..sim.plant import reduction  # noqa: E402
+from ..sim.simulate import Trajectory, simulate  # noqa: E402
+from ..systems import MORPHS, SYSTEMS, System  # noqa: E402
 
 
 class RenderUnavailable(RuntimeError):

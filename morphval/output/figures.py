@@ -9,7 +9,7 @@ import os
 
 import numpy as np
 
-from .scenarios import dimensional
+from ..studies.scenarios import dimensional
 
 #: figure -> (title, [(scenario, label, style)], [(coordinate index, y label)])
 FIGURES = {

@@ -21,7 +21,7 @@ from typing import Callable
 import sympy as sp
 
 from . import derivation as dv
-from .systems import SYSTEMS
+from ..systems import SYSTEMS
 
 
 @dataclass(frozen=True)

@@ -26,8 +26,8 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 
 from . import derivation as dv
-from .simulate import simulate
-from .systems import SYSTEMS
+from ..sim.simulate import simulate
+from ..systems import SYSTEMS
 
 
 def _lambdify(lag: dv.Lagrangian, p):

@@ -40,9 +40,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import morph
-from .simulate import simulate
-from .systems import SYSTEMS, System
+from ..checks import morph
+from ..sim.simulate import simulate
+from ..systems import SYSTEMS, System
 
 OPEN_HORIZON = 2.0
 STABLE_BAND = 0.05

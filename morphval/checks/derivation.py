@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .systems import SYSTEMS, System
-from .systems.base import sympy_backend
+from ..systems import SYSTEMS, System
+from ..systems.base import sympy_backend
 
 
 @dataclass

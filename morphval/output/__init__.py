@@ -1,0 +1,1 @@
+"""What a person looks at: camera framing, video, replay and figures."""

@@ -1,0 +1,1 @@
+"""Rollouts: MuJoCo's reduced plant, the two engines, batches and rolling contact."""
