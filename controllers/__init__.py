@@ -1,47 +1,76 @@
-"""The thesis's control laws, pure numpy: u = f(t, q, q') (see ``controllers.base``).
+"""Control laws, pure numpy: u = f(t, q, q') (see ``controllers.base``).
 
-``make(name, system, form)`` builds the law ``name`` for a ``morphval`` system
-in one form; ``available(system_name)`` lists the names.
+One way to build every law: ``make(name, system, form, gains=None, **options)``
+returns the law ``name`` for a morphval ``System`` in one form of its
+equations (``full``, ``dimensionless`` or ``morphed``); ``name=None`` is the
+system's ``default_controller``. A law module registers its factories where
+it defines them (``@register(system_name, law_name)``); this package finds its
+modules by looking through them, so a new module adds its laws with no list to
+edit, and a user's system file can register laws for its own systems the same
+way. Importing this package imports numpy and morphval's equations, never
+MuJoCo or dm_control.
 """
 from __future__ import annotations
 
+import difflib
+import importlib
+import pkgutil
+from typing import Callable
+
 from .base import Controller, ControllerSingularity
 
-_REGISTRY = {}
+#: (system name, law name) -> factory(system, form, gains=None, **options) -> Controller
+_REGISTRY: dict[tuple[str, str], Callable] = {}
 
 
-def register(system: str, name: str, factory) -> None:
-    """``factory(system, form) -> Controller``."""
-    _REGISTRY[(system, name)] = factory
+def register(system: str, name: str):
+    """Decorate ``factory(system, form, gains=None, **options) -> Controller``."""
+    def decorate(factory):
+        _REGISTRY[(system, name)] = factory
+        return factory
+    return decorate
 
 
 def available(system: str) -> list[str]:
+    """The names of the laws registered for the system called ``system``."""
     return sorted(n for s, n in _REGISTRY if s == system)
 
 
-def make(name: str, system, form: str = "full") -> Controller:
+def registered() -> list[tuple[str, str]]:
+    """Every (system name, law name) registered."""
+    return sorted(_REGISTRY)
+
+
+def make(name: str | None, system, form: str = "full", gains=None, **options) -> Controller:
+    """The law ``name`` (None: ``system.default_controller``) for ``system`` in ``form``.
+
+    ``gains``: the law's gain object (None: the thesis's); ``options``: what the
+    law's factory takes besides (e.g. ``family`` for a morphed law, ``load``
+    for the two-link arm's). The returned law's ``name`` is the name it was
+    built by, so a trajectory always says which law ran.
+    """
+    name = name or system.default_controller
+    if name is None:
+        raise ValueError(f"{system.name} has no default control law; known: "
+                         f"{', '.join(available(system.name)) or 'none'}")
     key = (system.name, name)
     if key not in _REGISTRY:
-        known = ", ".join(available(system.name)) or "none"
-        raise ValueError(f"unknown controller {name!r} for {system.name}; known: {known}")
-    return _REGISTRY[key](system, form)
+        known = available(system.name)
+        close = difflib.get_close_matches(str(name), known, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ValueError(f"unknown controller {name!r} for {system.name}{hint} "
+                         f"(known: {', '.join(known) or 'none'})")
+    law = _REGISTRY[key](system, form, gains, **options)
+    law.name = name
+    return law
 
 
-def _register_thesis_laws():
-    from . import controlled_lagrangian as cl
-    from . import pendubot_ida_pbc as ida
-    from . import two_link_robust as robust
-
-    register("cart_pole", "controlled_lagrangian", lambda s, f: cl.CartPoleCL(s, f))
-    register("rotary_pendulum", "controlled_lagrangian", lambda s, f: cl.RotaryPendulumCL(s, f))
-    register("rotary_pendulum", "controlled_lagrangian_predictor",
-             lambda s, f: cl.RotaryPendulumCL(s, f, mode="predictor"))
-    register("pendubot", "ida_pbc", lambda s, f: ida.for_system(s, f))
-    laws = {"full": robust.RobustFull, "dimensionless": robust.RobustDimensionless,
-            "morphed": robust.RobustMorphed}
-    register("two_link", "robust", lambda s, f: laws[f](s))
+def _discover() -> None:
+    for info in pkgutil.iter_modules(__path__):
+        if info.name != "base":
+            importlib.import_module(f"{__name__}.{info.name}")
 
 
-_register_thesis_laws()
+_discover()
 
-__all__ = ["Controller", "ControllerSingularity", "available", "make", "register"]
+__all__ = ["Controller", "ControllerSingularity", "available", "make", "register", "registered"]

@@ -38,6 +38,7 @@ import numpy as np
 
 from morphval.systems.base import System
 
+from . import register
 from .base import Controller, guard
 
 
@@ -145,3 +146,20 @@ class RotaryPendulumCL(Controller):
             return self.checked(u2 + damping + a_s2 * (drift + gain * u2))
         denominator = guard(1.0 - a_s2 * gain, 1.0, "1 - alpha sin^2(theta) dphi''/dtau")
         return self.checked((u2 + damping + a_s2 * drift) / denominator)
+
+
+@register("cart_pole", "controlled_lagrangian")
+def _cart_pole(system, form, gains=None):
+    return CartPoleCL(system, form, gains or CLGains())
+
+
+@register("rotary_pendulum", "controlled_lagrangian")
+def _rotary_pendulum(system, form, gains=None, family=None):
+    system.family(family)  # the morphed law is the same for every family
+    return RotaryPendulumCL(system, form, gains or ROTARY_GAINS, "exact")
+
+
+@register("rotary_pendulum", "controlled_lagrangian_predictor")
+def _rotary_pendulum_predictor(system, form, gains=None, family=None):
+    system.family(family)
+    return RotaryPendulumCL(system, form, gains or ROTARY_GAINS, "predictor")

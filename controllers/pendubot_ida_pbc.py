@@ -50,6 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import register
 from .base import Controller, ControllerSingularity, guard
 
 
@@ -178,11 +179,6 @@ def grad_Vd(c: Constants, k: float, k_p: float, q_d1: float, q1: float, q2: floa
     return np.array([shaped + 2 * k_p * e, shaped + k_p * e])
 
 
-def potential_d(c: Constants, k: float, k_p: float, q_d1: float, q1: float, q2: float) -> float:
-    """V_d (eq 5.2.3; over m2 L1 g in the c_in)."""
-    return c.c5 * c.g / k * (np.cos(q1 + q2) + 1) + k_p / 2 * (q2 + 2 * q1 - (np.pi + q_d1)) ** 2
-
-
 def grad2_pMdp(c: Constants, k: float, varphi: float, q2: float, p: np.ndarray) -> float:
     """d/dq2 (p^T M_d^-1 p) (eqs 5.2.11, 5.2.24); its base is -Delta_d/k^2."""
     base = guard(-np.cos(q2) * c.c3 * varphi + c.c2 ** 2 + (-2 * c.c1 + varphi) * c.c2 + c.c1 ** 2,
@@ -194,7 +190,7 @@ def grad2_pMdp(c: Constants, k: float, varphi: float, q2: float, p: np.ndarray) 
 def shaped_input(c: Constants, k, varphi, k_p, k_v, q_d1, q1, q2, p, s=1.0) -> float:
     """u of eq 5.2.1 with p = M q'; in the c_in (g = 1), p_n and s = k2 it is
     -tau_N of eq 5.2.25 (module docstring)."""
-    (d1, d2), (d3, d4) = Md = mass_matrix_d(c, k, varphi, q2)
+    (d1, d2), (d3, d4) = mass_matrix_d(c, k, varphi, q2)
     delta_d = guard(d1 * d4 - d2 * d3, abs(d1 * d4) + abs(d2 * d3), "Delta_d = d1 d4 - d2 d3")
     w = np.array([d4 * p[0] - d2 * p[1], -d3 * p[0] + d1 * p[1]]) / delta_d   # M_d^-1 p
     lam1, lam2 = lambdas(c, k, varphi, q2)
@@ -277,17 +273,21 @@ class IdaPbcMorphed(Controller):
         return self.checked(lam1 * dVd1 + damping)               # grad_1 V_n = 0 (5.2.27)
 
 
-def for_system(system, form: str = "full", gains: IdaPbcGains = IdaPbcGains(),
-               family: str | None = None) -> Controller:
-    """The law for a ``Pendubot`` in ``form``, the dimensionless gains derived from ``gains``."""
+@register("pendubot", "ida_pbc")
+def for_system(system, form: str = "full", gains=None, family: str | None = None) -> Controller:
+    """The law for a ``Pendubot`` in ``form``. ``gains``: IdaPbcGains (default: section
+    5.3's), rescaled to the dimensionless ones at this system for the other forms,
+    or IdaPbcGainsN for those forms, used as they are (held gains)."""
+    system.check_form(form)
+    gains = IdaPbcGains() if gains is None else gains
     if form == "full":
+        if not isinstance(gains, IdaPbcGains):
+            raise ValueError(f"the full IDA-PBC law takes IdaPbcGains, got {gains!r}")
         return IdaPbcFull(system.params, gains)
-    gains_n = dimensionless_gains(system.params, gains)
+    gains_n = dimensionless_gains(system.params, gains) if isinstance(gains, IdaPbcGains) else gains
     if form == "dimensionless":
         return IdaPbcDimensionless(system.dimensionless_groups(), gains_n)
-    if form == "morphed":
-        return IdaPbcMorphed(system.cart_mass_ratio(family), gains_n)
-    raise ValueError(f"form must be full, dimensionless or morphed, got {form!r}")
+    return IdaPbcMorphed(system.cart_mass_ratio(family), gains_n)
 
 
 __all__ = ["ControllerSingularity", "IdaPbcDimensionless", "IdaPbcFull", "IdaPbcGains",

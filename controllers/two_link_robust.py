@@ -64,6 +64,7 @@ import numpy as np
 
 from morphval.systems.two_link import TwoLink, TwoLinkParams
 
+from . import register
 from .base import Controller
 
 NOMINALS = ("loaded", "bare")
@@ -359,6 +360,18 @@ class RobustMorphed(_Robust):
 
     def Y(self, q, qd, v, a):
         return regressor_m(q, qd, v, a)
+
+
+@register("two_link", "robust")
+def _two_link(system, form, gains=None, family=None, **options):
+    """RobustFull, RobustDimensionless or RobustMorphed (``options``: load, nominal,
+    reference) for the arm ``system``."""
+    system.check_form(form)
+    if form == "full":
+        return RobustFull(system, gains or RobustGains(), **options)
+    if form == "dimensionless":
+        return RobustDimensionless(system, gains, **options)
+    return RobustMorphed(system, gains, family=system.family(family), **options)
 
 
 __all__ = ["APPENDIX_F_LOAD", "Load", "RobustDimensionless", "RobustFull", "RobustGains",

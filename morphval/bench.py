@@ -5,7 +5,7 @@ taken back to back in the same process; keys ending in ``ratio`` are > 1 when
 the thing measured is faster than the reference it names.
 
 * ``closed_loop.<system>.ratio``: steps per second of ``simulate`` with the
-  thesis's control law in the loop over steps per second of a bare ``mj_step``
+  system's default control law in the loop (from its ``closed_loop_state``) over steps per second of a bare ``mj_step``
   loop of the same model and integrator (RK4, 1e-3 s);
 * ``batched.cart_pole.ratio``: the same for 64 cart-poles stepped together by
   ``mujoco.batch`` on two threads with the law evaluated once per tick for the
@@ -32,13 +32,7 @@ from .systems import mjcf_util as mu
 
 from .studies import study
 from .sim.simulate import simulate
-from .systems import get
-
-LAWS = {"cart_pole": ("controlled_lagrangian", (1.0, 0.3)),
-        "rotary_pendulum": ("controlled_lagrangian", (1.0, 1.0)),
-        "pendubot": ("ida_pbc", (np.pi - 1.1, 1.1)),
-        "two_link": ("robust", (1.1, 0.0))}
-
+from .systems import SYSTEMS, get
 
 def _timed(f):
     t = time.perf_counter()
@@ -48,9 +42,11 @@ def _timed(f):
 
 def closed_loop(duration: float = 5.0) -> dict:
     out = {}
-    for name, (law, q0) in LAWS.items():
-        system = get(name)
-        ctrl = controllers.make(law, system, "full")
+    for name, cls in SYSTEMS.items():
+        if cls.default_controller is None:
+            continue
+        system, q0 = cls(), cls.closed_loop_state
+        ctrl = controllers.make(None, system, "full")
         model = mu.compile_model(system.mjcf())
         data = mujoco.MjData(model)
         steps = int(round(duration / model.opt.timestep))

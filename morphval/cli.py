@@ -1,4 +1,4 @@
-"""The ``morphval`` command line (DESIGN.md, "Command line"): a thin layer over the API.
+"""The ``morphval`` command line (the README's "Command line"): a thin layer over the API.
 
 Exit status: 0 when every check passed, 1 when one failed, 2 on bad input.
 With ``--json`` stdout holds one JSON document and nothing else; progress
@@ -40,19 +40,30 @@ def parse_assignments(items, what: str) -> dict[str, float]:
 
 
 def make_system(name: str, assignments) -> S.System:
-    if name not in S.SYSTEMS:
-        raise BadInput(f"unknown system {name!r}; known: {', '.join(S.SYSTEMS)}")
     try:
         return S.get(name, **parse_assignments(assignments, "--set"))
-    except S.ParameterError as exc:
+    except ValueError as exc:  # ParameterError, or an unknown name
         raise BadInput(str(exc)) from None
 
 
 def check_names(names):
     for name in names or []:
-        if name not in S.SYSTEMS:
-            raise BadInput(f"unknown system {name!r}; known: {', '.join(S.SYSTEMS)}")
+        try:
+            S.lookup(name)
+        except ValueError as exc:
+            raise BadInput(str(exc)) from None
     return names
+
+
+def load_system_files(paths) -> None:
+    """``--system-file``: register the systems (and laws) each file defines."""
+    for path in paths or []:
+        try:
+            S.load_file(path)
+        except ValueError as exc:
+            raise BadInput(str(exc)) from None
+        except Exception as exc:  # the user's own code failed to import
+            raise BadInput(f"--system-file {path}: {type(exc).__name__}: {exc}") from None
 
 
 def emit(doc, as_json: bool, text: str) -> None:
@@ -89,14 +100,13 @@ def cmd_model(args) -> int:
 
 def cmd_crosscheck(args) -> int:
     from .checks import crosscheck
-    from .report import crosscheck_table
 
     names = check_names(args.systems) or list(S.SYSTEMS)
     if args.states < 1:
         raise BadInput(f"--states must be >= 1, got {args.states}")
     doc = crosscheck.run(names, states=args.states, seed=args.seed,
                          progress=lambda r: progress(f"  {r.name}: checked {r.states} states"))
-    emit(doc, args.json, crosscheck_table(doc))
+    emit(doc, args.json, crosscheck.table(doc))
     return EXIT_OK if doc["passed"] else EXIT_FAILED
 
 
@@ -157,7 +167,6 @@ def cmd_simulate(args) -> int:
 
 def cmd_scenario(args) -> int:
     from .studies import scenarios
-    from .report import scenario_table
 
     table = scenarios.by_name()
     for name in args.names:
@@ -167,15 +176,14 @@ def cmd_scenario(args) -> int:
     for name in args.names or list(table):
         progress(f"  running {name} ...")
         results.append(scenarios.run(table[name])[0])
-    emit({"scenarios": results}, args.json, scenario_table(results))
+    emit({"scenarios": results}, args.json, scenarios.table(results))
     return EXIT_OK if all(r["passed"] for r in results) else EXIT_FAILED
 
 
 def cmd_study(args) -> int:
     from .studies import study
 
-    if args.system not in S.SYSTEMS:
-        raise BadInput(f"unknown system {args.system!r}; known: {', '.join(S.SYSTEMS)}")
+    check_names([args.system])
     values = None
     if args.values:
         try:
@@ -192,29 +200,18 @@ def cmd_study(args) -> int:
                           closed_loop=not args.open_loop_only, progress=progress)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
-    plot_path = f"{args.out}/{doc['original']}_{doc['family']}.png"
-    study.plot(doc, plot_path)
-    lines = [f"{doc['original']} -> {doc['target']} as {doc['parameter']} grows ({doc['family']})",
-             f"{doc['parameter']:>12}{'open loop':>12}{'final':>12}{'closed loop':>13}  stabilized"]
-    fmt = lambda v: "-" if v is None else f"{v:.2e}"  # noqa: E731
-    for p in doc["points"]:
-        lines.append(f"{p['value']:>12.4g}{fmt(p['open_loop_error']):>12}"
-                     f"{fmt(p['final_state_error']):>12}{fmt(p['closed_loop_error']):>13}  "
-                     f"{'-' if p['stabilized'] is None else p['stabilized']}"
-                     + (f"  ({p['status']}: {p['cause']})" if p["status"] != "ok" else ""))
-    le = doc["large_enough"]
-    lines += [f"fitted order {doc['fitted_order']:.3f} (vector field: {doc['expected_order']})",
-              f"large enough for error < {le['tolerance']:g}: {doc['parameter']} = "
-              + ("not reached" if le["value"] is None else f"{le['value']:.4g}"),
-              f"written to {args.out}/ ({doc['original']}_{doc['family']}.json, .csv, .png)"]
-    emit(doc, args.json, "\n".join(lines))
+    study.plot(doc, f"{args.out}/{doc['original']}_{doc['family']}.png")
+    emit(doc, args.json, study.table(doc) + f"\nwritten to {args.out}/ ({doc['original']}_"
+                                            f"{doc['family']}.json, .csv, .png)")
     return EXIT_OK if doc["order_passed"] else EXIT_FAILED
 
 
 def cmd_render(args) -> int:
     import controllers
-    from .output import render
+    from .output import replay
+    from .output.camera import RenderUnavailable
     from .sim.simulate import simulate
+    from .studies import pair
 
     system = make_system(args.system, args.set)
     if not args.output.endswith(".mp4"):
@@ -225,30 +222,20 @@ def cmd_render(args) -> int:
         if args.side_by_side:
             if system.target is None:
                 raise BadInput(f"{system.name} does not morph; --side-by-side needs one of "
-                               f"{', '.join(S.MORPHS)}")
-            from .studies.study import closed_loop_laws
-
-            target = S.SYSTEMS[system.target]()
-            q0, qd0 = parse_initial(target, "dimensionless", args.ic)
+                               f"{', '.join(S.morphing())}")
+            q0, qd0 = parse_initial(system.target(), "dimensionless", args.ic)
             value = getattr(system.params, system.growth_parameter)
-            family = system.family(args.family)
-            pair = None
-            if args.controller:
-                base = type(system)()
-                if args.controller not in controllers.available(system.name):
-                    raise BadInput(f"unknown controller {args.controller!r} for {system.name}; "
-                                   f"known: {', '.join(controllers.available(system.name))}")
-                pair = closed_loop_laws(base, base.grow(value, family), family)
-            info = render.render_side_by_side(system.name, value=value, family=family, q0=q0,
-                                              qd0=qd0, controller_pair=pair,
-                                              duration=args.duration, path=args.output)
+            original, target = pair.run_pair(type(system)(), value, args.family, q0, qd0,
+                                             args.duration, controller=args.controller,
+                                             closed_loop=bool(args.controller))
+            info = replay.render_side_by_side(original, target, args.output)
         else:
             q0, qd0 = parse_initial(system, "full", args.ic)
             ctrl = controllers.make(args.controller, system, "full") if args.controller else None
             traj = simulate(system, controller=ctrl, q0=q0, qd0=qd0, duration=args.duration,
                             variant=args.variant)
-            info = render.render_trajectory(system, traj, args.output, variant=args.variant)
-    except render.RenderUnavailable as exc:
+            info = replay.render_trajectory(traj, args.output, variant=args.variant)
+    except RenderUnavailable as exc:
         print(f"morphval: error: {exc}", file=sys.stderr)
         return EXIT_FAILED
     except (ValueError, S.ParameterError) as exc:
@@ -274,9 +261,15 @@ def cmd_report(args) -> int:
 
 
 # ---------------------------------------------------------------------------
+def add_system_file(p) -> None:
+    p.add_argument("--system-file", action="append", metavar="PATH.py",
+                   help="load the systems (and laws) a Python file defines; repeatable")
+
+
 def add_system_arguments(p, ic_help: str) -> None:
-    """SYSTEM, --set, --ic and --controller, shared by simulate and render."""
+    """SYSTEM, --system-file, --set, --ic and --controller, shared by simulate and render."""
     p.add_argument("system")
+    add_system_file(p)
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a parameter value")
     p.add_argument("--ic", action="append", metavar="NAME=VALUE", help=ic_help)
     p.add_argument("--controller", metavar="NAME")
@@ -289,6 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("model", help="write a system's MJCF model")
     p.add_argument("system")
+    add_system_file(p)
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a parameter value")
     p.add_argument("--variant", default="joint", help="joint (all) or contact (ball_beam, ball_arc)")
     p.add_argument("-o", "--output", metavar="FILE", help="write here instead of stdout")
@@ -296,6 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("crosscheck", help="analytic equations against MuJoCo, and the morphs")
     p.add_argument("systems", nargs="*", metavar="SYSTEM")
+    add_system_file(p)
     p.add_argument("--states", type=int, default=100, help="random states per parameter set")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
@@ -318,6 +313,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("study", help="how fast the original becomes its target as R or L1 grows")
     p.add_argument("system")
+    add_system_file(p)
     p.add_argument("--family", help="growth family (arms: tip, uniform_rod)")
     p.add_argument("--values", metavar="V,V,...", help="growth values [m] (default: 3 decades)")
     p.add_argument("--out", default="study", metavar="DIR")
@@ -339,6 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("bench", help="speed, as ratios measured in one run")
+    add_system_file(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench)
 
@@ -360,6 +357,7 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # argparse's own usage errors are bad input too
         return EXIT_BAD_INPUT if exc.code else EXIT_OK
     try:
+        load_system_files(getattr(args, "system_file", None))
         return args.func(args)
     except BadInput as exc:
         print(f"morphval: error: {exc}", file=sys.stderr)

@@ -17,26 +17,6 @@ import time
 from .checks import crosscheck
 
 
-def crosscheck_table(doc: dict) -> str:
-    """The cross-check as a plain-text table (systems, then morphs)."""
-    lines = [f"{'system':<17}{'variant':<9}{'states':>7}{'M rel err':>12}{'bias rel err':>14}"
-             f"{'rescale err':>13}  result"]
-    for s in doc["systems"]:
-        lines.append(f"{s['name']:<17}{s['variant']:<9}{s['states']:>7}"
-                     f"{s['mass_matrix_rel_err']:>12.1e}{s['bias_rel_err']:>14.1e}"
-                     f"{s['dimensionless_rel_err']:>13.1e}  {'pass' if s['passed'] else 'FAIL'}")
-    lines.append(f"(tolerance {doc['tolerance']:g} relative for M and bias)")
-    if doc["morphs"]:
-        lines += ["", f"{'morph':<34}{'family':<13}{'engine':<10}{'order':>7}{'expected':>10}  result"]
-        for m in doc["morphs"]:
-            pair = f"{m['original']} -> {m['target']} ({m['parameter']})"
-            lines.append(f"{pair:<34}{m['family']:<13}{m['engine']:<10}{m['order']:>7.3f}"
-                         f"{m['expected_order']:>10}  {'pass' if m['passed'] else 'FAIL'}")
-    lines.append("")
-    lines.append("ALL CHECKS PASSED" if doc["passed"] else "SOME CHECKS FAILED")
-    return "\n".join(lines)
-
-
 def plot_convergence(morphs: list[dict], path: str) -> None:
     """Log-log plot of the vector-field error against the growth parameter."""
     import matplotlib
@@ -62,29 +42,6 @@ def plot_convergence(morphs: list[dict], path: str) -> None:
     plt.close(fig)
 
 
-def scenario_table(results: list[dict]) -> str:
-    lines = [f"{'scenario':<36}{'thesis':<12}{'MuJoCo':<12}{'settle [s]':>11}"
-             f"{'final err':>11}{'peak |u|':>10}  agrees"]
-    for r in results:
-        settle = "-" if r["settling_time"] is None else f"{r['settling_time']:.1f}"
-        lines.append(f"{r['name']:<36}{r['thesis_claim']:<12}"
-                     f"{'stabilizes' if r['stabilized'] else 'fails':<12}{settle:>11}"
-                     f"{r['final_error']:>11.1e}{r['peak_input']:>10.3g}  "
-                     f"{'yes' if r['agrees_with_thesis'] else 'no, explained' if r['passed'] else 'NO'}")
-    for r in results:
-        if r["explained_disagreement"]:
-            lines.append(f"  {r['name']}: {r['explained_disagreement']}")
-    return "\n".join(lines)
-
-
-def literature_table(rows: list[dict]) -> str:
-    lines = [f"{'system':<11}{'model':<18}{'max error over 1 s (per coordinate)':<40}"]
-    for r in rows:
-        errs = ", ".join(f"{c} {e:.1e}" for c, e in zip(r["coordinates"], r["max_error"]))
-        lines.append(f"{r['system']:<11}{r['model']:<18}{errs}")
-    return "\n".join(lines)
-
-
 def plot_scenarios(runs: list[tuple], path: str) -> None:
     """Each scenario's coordinates against time, in dimensional units."""
     import matplotlib
@@ -92,13 +49,12 @@ def plot_scenarios(runs: list[tuple], path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .studies.scenarios import dimensional
-
     cols = 4
     rows = (len(runs) + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.8 * rows), squeeze=False)
     for ax, (scenario, verdict, traj) in zip(axes.flat, runs):
-        t, q, _ = dimensional(scenario, traj)
+        dim = traj.dimensional()
+        t, q = dim.t, dim.q
         names = (traj.coordinates if traj.form == "full" else
                  [f"{c} (dim.)" for c in traj.coordinates])
         for i, name in enumerate(names):
@@ -118,8 +74,8 @@ def plot_scenarios(runs: list[tuple], path: str) -> None:
 def write_report(out: str, *, states: int = 100, log=print) -> bool:
     """Run every check, write the report into ``out``; True when all passed."""
     from .checks import literature
-    from .studies import scenarios
     from .checks.errata import ERRATA
+    from .studies import scenarios, study
 
     os.makedirs(out, exist_ok=True)
     t0 = time.time()
@@ -127,7 +83,7 @@ def write_report(out: str, *, states: int = 100, log=print) -> bool:
     doc = crosscheck.run(states=states, progress=lambda r: log(
         f"  {r.name:<16} {r.states} states: M {r.mass_matrix_rel_err:.1e}, "
         f"bias {r.bias_rel_err:.1e}"))
-    table = crosscheck_table(doc)
+    table = crosscheck.table(doc)
     print(table, flush=True)
     log("proving the errata ...")
     errata = []
@@ -145,11 +101,11 @@ def write_report(out: str, *, states: int = 100, log=print) -> bool:
         log(f"  {scenario.name}: {'stabilizes' if verdict['stabilized'] else 'fails'} "
             f"(thesis: {scenario.thesis_claim})")
     verdicts = [v for _, v, _ in runs]
-    s_table = scenario_table(verdicts)
+    s_table = scenarios.table(verdicts)
     print("\n" + s_table, flush=True)
     log("running the literature models against MuJoCo's rolling ball ...")
     lit = literature.drift_table()
-    l_table = literature_table(lit)
+    l_table = literature.table(lit)
     print("\n" + l_table, flush=True)
     with open(os.path.join(out, "scenarios.json"), "w") as f:
         json.dump({"scenarios": verdicts}, f, indent=1)
@@ -161,7 +117,7 @@ def write_report(out: str, *, states: int = 100, log=print) -> bool:
     figure_paths = figures.draw({sc.name: (sc, v, tr) for sc, v, tr in runs}, out)
     log("growth studies of the four morphs (MuJoCo, open and closed loop) ...")
     studies = run_studies(out, log)
-    st_table = study_table(studies)
+    st_table = study.summary_table(studies)
     print("\n" + st_table, flush=True)
     from .studies.controller_morphing import desired_mass_track
 
@@ -184,30 +140,16 @@ def write_report(out: str, *, states: int = 100, log=print) -> bool:
 
 def run_studies(out: str, log) -> list[dict]:
     from .studies import study
-    from .systems import MORPHS
+    from .systems import morphing
 
     docs = []
-    for name in MORPHS:
+    for name in morphing():
         doc = study.study(name, out=os.path.join(out, "studies"))
         study.plot(doc, os.path.join(out, f"study_{name}.png"))
         docs.append(doc)
         log(f"  {name}: fitted order {doc['fitted_order']:.3f} (vector field "
             f"{doc['expected_order']}), large enough {doc['large_enough']}")
     return docs
-
-
-def study_table(docs: list[dict]) -> str:
-    lines = [f"{'study':<34}{'order':>7}{'v.f.':>6}{'large enough (err<1e-2)':>25}"
-             f"{'closed loop stabilized':>24}"]
-    for d in docs:
-        le = d["large_enough"]["value"]
-        stab = [p["stabilized"] for p in d["points"]]
-        stab_text = "-" if stab[0] is None else f"{sum(stab)}/{len(stab)} values"
-        lines.append(f"{d['original'] + ' -> ' + d['target']:<34}{d['fitted_order']:>7.3f}"
-                     f"{d['expected_order']:>6}"
-                     f"{(d['parameter'] + ' = ' + format(le, '.3g') + ' m') if le else 'not reached':>25}"
-                     f"{stab_text:>24}")
-    return "\n".join(lines)
 
 
 def _study_markdown(st_table, studies, track, figure_paths) -> str:

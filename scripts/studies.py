@@ -7,11 +7,11 @@ import os
 import sys
 
 from morphval.studies import study
-from morphval.systems import MORPHS, SYSTEMS
+from morphval.systems import SYSTEMS, morphing
 
 out = sys.argv[1] if len(sys.argv) > 1 else "studies"
-for name in MORPHS:
-    for family in SYSTEMS[name].families:
+for name in morphing():
+    for family in SYSTEMS[name].family_names():
         doc = study.study(name, family=family, out=out, progress=print)
         study.plot(doc, os.path.join(out, f"{name}_{family}.png"))
         print(f"{name} ({family}): order {doc['fitted_order']:.3f} (vector field "

@@ -5,7 +5,7 @@ import pytest
 from morphval import systems as S
 
 SYSTEM_NAMES = list(S.SYSTEMS)
-MORPH_CASES = [(name, family) for name in S.MORPHS for family in S.SYSTEMS[name].families]
+MORPH_CASES = [(name, family) for name in S.morphing() for family in S.SYSTEMS[name].family_names()]
 
 
 @pytest.fixture

@@ -88,9 +88,9 @@ def test_study_json_contract(capsys, tmp_path):
 
 
 def test_render_writes_an_mp4(capsys, tmp_path):
-    from morphval.output import render
+    from morphval.output import camera
 
-    if not render.gl_available():
+    if not camera.gl_available():
         pytest.skip("no GL context here")
     import imageio.v3 as iio
 

@@ -11,7 +11,7 @@ from controllers.two_link_robust import (
     RobustMorphed, loaded_arm, regressor, regressor_m, regressor_n, robust_input, saturation,
     sigma, sigma_m, sigma_n, sigma_scale, tracking, true_plant)
 from morphval import systems as S
-from morphval.systems.two_link import TwoLinkParams
+from morphval.systems.two_link import TwoLink, TwoLinkParams
 
 DEFAULT = TwoLinkParams()
 #: L1 != L2, m2 != 5, L2 != 1 m: what Appendix F's L1 = L2 = 1 m cannot see
@@ -54,7 +54,7 @@ def worst_rescaling_error(params, gains_n=None, nominal="loaded", boundary="symm
     """max |u_full - u from the dimensionless law| / law_scale, and zeta/epsilon seen."""
     full = RobustFull(params, RobustGains(boundary=boundary), nominal=nominal)
     dimless = RobustDimensionless(params, gains_n or full.gains, nominal=nominal)
-    sc = S.TwoLink(params).scaling()
+    sc = TwoLink(params).scaling()
     worst, ratios = 0.0, []
     for q, qd in full_states(seed=1):
         u = full(0.0, q, qd)
@@ -79,7 +79,7 @@ def test_dimensionless_law_is_the_full_law_rescaled(params, nominal, boundary):
 def test_rescaling_with_a_moving_reference():
     """Eqs 6.2.7-6.2.10 with q^d(t) != const: rho^d = (q1^d - pi/2) L1/L2 in t/gamma."""
     p = OTHER
-    sc = S.TwoLink(p).scaling()
+    sc = TwoLink(p).scaling()
 
     def ref(t):
         w = 1.3
@@ -117,7 +117,7 @@ def test_printed_K1n_and_appendix_f_epsilon_fail_unless_L1_equals_L2():
 
 # ---------------------------------------------------------------- (b) regressor identity
 def random_full_params(rng, n=4):
-    return [DEFAULT, OTHER] + S.TwoLink().extra_parameter_sets() + [
+    return [DEFAULT, OTHER] + TwoLink().extra_parameter_sets() + [
         TwoLinkParams.sample(rng) for _ in range(n)]
 
 
@@ -146,7 +146,7 @@ def test_loaded_sigma_is_eq_6_2_15():
     np.testing.assert_allclose(sigma(loaded_arm(p, load)), printed, rtol=1e-15)
     # 6.3.27-6.3.28's coefficients are 6.2.15 and 6.2.5 divided by sigma_scale
     for params in (DEFAULT, OTHER):
-        k = S.TwoLink(params).dimensionless_groups()
+        k = TwoLink(params).dimensionless_groups()
         np.testing.assert_allclose(sigma_n(k, *load.relative(params)),
                                    sigma(loaded_arm(params, load)) / sigma_scale(params), rtol=1e-14)
         np.testing.assert_allclose(sigma_n(k), sigma(params) / sigma_scale(params), rtol=1e-14)
@@ -156,8 +156,8 @@ def test_regressor_identity_dimensionless(rng):
     """Y_n(q, q', q'') sigma_n = M_n q'' + C_n q' + G_n of eqs 6.3.13-6.3.15, bare and loaded."""
     for p in [DEFAULT, OTHER] + [TwoLinkParams.sample(rng) for _ in range(4)]:
         for load in (Load(0.0, 0.0), Load(), APPENDIX_F_LOAD):
-            arm = S.TwoLink(p)
-            true = S.TwoLink(loaded_arm(p, load))   # its equations in the bare arm's scaling
+            arm = TwoLink(p)
+            true = TwoLink(loaded_arm(p, load))   # its equations in the bare arm's scaling
             sc, k = arm.scaling(), arm.dimensionless_groups()
             eqs = true.equations("full")
             for _ in range(30):
@@ -180,7 +180,7 @@ def test_regressor_identity_dimensionless(rng):
 @pytest.mark.parametrize("family", ["tip", "uniform_rod"])
 def test_regressor_identity_morphed(rng, family):
     """Y_m sigma_m = M_m q'' + C_m q' + G_m of eqs 6.4.3-6.4.5, k1 the family's limit."""
-    arm = S.TwoLink(OTHER)
+    arm = TwoLink(OTHER)
     eqs = arm.equations("morphed", family=family)
     k1 = arm.cart_mass_ratio(family)
     for _ in range(50):
@@ -197,7 +197,7 @@ def test_closed_loop_is_appendix_f_error_equation(rng):
     nominal="bare" has sigma_0 - sigma = -Psi instead."""
     for nominal, sign in (("loaded", 1.0), ("bare", -1.0)):
         c = RobustFull(DEFAULT, nominal=nominal)
-        plant = S.TwoLink(c.plant_params).equations("full")
+        plant = TwoLink(c.plant_params).equations("full")
         for _ in range(30):
             q, qd = UPRIGHT + rng.uniform(-1, 1, 2), rng.uniform(-2, 2, 2)
             qdd = plant.accelerations(q, qd, c(0.0, q, qd))
@@ -213,7 +213,7 @@ def test_closed_loop_is_appendix_f_error_equation(rng):
 # ---------------------------------------------------------------- (c) the morph
 def morph_errors(family, lengths, gains_n, n=200):
     """Per row, max |tau_dimensionless(L1) - tau_morphed| over fixed dimensionless states."""
-    arm = S.TwoLink(DEFAULT)
+    arm = TwoLink(DEFAULT)
     morphed = RobustMorphed(DEFAULT, gains_n, family=family)
     rng = np.random.default_rng(3)
     states = [(rng.uniform([-1, -math.pi], [1, math.pi]), rng.uniform(-3, 3, 2)) for _ in range(n)]

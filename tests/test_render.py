@@ -2,16 +2,18 @@
 
 Videos are read back with imageio.v3 (its ffmpeg plugin, through
 imageio-ffmpeg's binary): mediapy.read_video fails with the bundled ffmpeg
-(STACK.md). Tests that need a GL context skip where none can be made, as
+(measured on these machines). Tests that need a GL context skip where none can be made, as
 MuJoCo's own renderer tests do.
 """
 import numpy as np
 import pytest
 
-from morphval.output import render as R
-from morphval.checks.morph import REFERENCE
+from morphval.output import camera as C
+from morphval.output import labels as L
+from morphval.output import replay as R
 from morphval.sim.simulate import simulate
-from morphval.systems import MORPHS, SYSTEMS
+from morphval.studies import pair
+from morphval.systems import SYSTEMS, morphing
 
 iio = pytest.importorskip("imageio.v3")
 
@@ -21,7 +23,7 @@ VW, VH = 320, 240  # video frames: a 5 px bob survives H.264's 4:2:0 chroma at t
 
 @pytest.fixture(scope="module")
 def gl():
-    if not R.gl_available():
+    if not C.gl_available():
         pytest.skip("no OpenGL context (MUJOCO_GL=egl/osmesa) on this machine")
 
 
@@ -48,7 +50,7 @@ def test_rollout_renders_readable_mp4(gl, tmp_path):
     system = SYSTEMS["cart_pole"]()
     traj = simulate(system, q0=[0.0, 0.3], duration=1.0)
     path = tmp_path / "cart_pole.mp4"
-    info = R.render_trajectory(system, traj, path, fps=20, width=W, height=H)
+    info = R.render_trajectory(traj, path, fps=20, width=W, height=H)
     assert info["frames"] == 21 and info["fps"] == 20
     assert (info["width"], info["height"]) == (W, H)
     assert info["seconds"] == pytest.approx(21 / 20)
@@ -68,31 +70,31 @@ def test_every_form_and_the_contact_variant_render(gl, tmp_path):
     rp = SYSTEMS["rotary_pendulum"]()
     for form in ("dimensionless", "morphed"):
         traj = simulate(rp, form=form, engine="analytic", q0=[0.0, 0.3], duration=1.0)
-        info = R.render_trajectory(rp, traj, tmp_path / f"{form}.mp4", width=W, height=H)
+        info = R.render_trajectory(traj, tmp_path / f"{form}.mp4", width=W, height=H)
         assert info["frames"] == 31  # 1 dimensionless time unit at 30 frames per unit
         shown = info["camera"][0]["system"]
         assert shown == ("cart_pole" if form == "morphed" else "rotary_pendulum")
         assert read_frames(tmp_path / f"{form}.mp4").shape == (31, H, W, 3)
     bb = SYSTEMS["ball_beam"]()
     traj = simulate(bb, variant="contact", q0=[0.05, 0.0], duration=0.3)
-    info = R.render_trajectory("ball_beam", traj, tmp_path / "contact.mp4", width=W, height=H)
+    info = R.render_trajectory(traj, tmp_path / "contact.mp4", width=W, height=H)
     assert read_frames(tmp_path / "contact.mp4").shape == (info["frames"], H, W, 3)
 
 
 # ---- the morph side by side -----------------------------------------------
 @pytest.mark.parametrize("multiple", [100, 1000])
-@pytest.mark.parametrize("name", list(MORPHS))
+@pytest.mark.parametrize("name", morphing())
 def test_side_by_side_every_pair(gl, tmp_path, name, multiple):
     W, H = VW, VH
     base = SYSTEMS[name]()
-    value = multiple * getattr(base.params, REFERENCE[name])
+    value = multiple * base.reference()
     q0, qd0 = START[name]
     path = tmp_path / f"{name}.mp4"
-    info = R.render_side_by_side(name, value=value, q0=q0, qd0=qd0, duration=2.0, path=path,
-                                 fps=15, width=W, height=H)
+    original, target = pair.run_pair(base, value, None, q0, qd0, 2.0)
+    info = R.render_side_by_side(original, target, path, fps=15, width=W, height=H)
     assert info["original"]["status"] == "ok" and info["target"]["status"] == "ok"
     assert info["original"]["params"][base.growth_parameter] == pytest.approx(value)
-    assert info["target"]["system"] == MORPHS[name]
+    assert info["target"]["system"] == base.target.name
     frames = read_frames(path)
     assert frames.shape == (31, H, 2 * W, 3) == (info["frames"], info["height"],
                                                  info["width"], 3)
@@ -113,12 +115,13 @@ def test_side_by_side_every_pair(gl, tmp_path, name, multiple):
 
 
 def test_side_by_side_with_controllers(gl, tmp_path):
-    """A controller pair reaches both rollouts (a constant push moves the cart)."""
+    """Rollouts under laws reach both panels (a constant push moves the cart)."""
     W, H = VW, VH
-    push = (lambda t, q, qd: np.array([3.0]), lambda t, q, qd: np.array([3.0]))
-    info = R.render_side_by_side("rotary_pendulum", value=100 * 0.215, q0=[0.0, 0.0],
-                                 controller_pair=push, duration=2.0,
-                                 path=tmp_path / "push.mp4", width=W, height=H)
+    push = lambda t, q, qd: np.array([3.0])  # noqa: E731
+    base = SYSTEMS["rotary_pendulum"]()
+    original = pair.run_original(base.grow(100 * 0.215), [0.0, 0.0], [0.0, 0.0], 2.0, push)
+    target = pair.run_target(base, "fixed", [0.0, 0.0], [0.0, 0.0], 2.0, push)
+    info = R.render_side_by_side(original, target, tmp_path / "push.mp4", width=W, height=H)
     frames = read_frames(tmp_path / "push.mp4")
     assert frames.shape[0] == info["frames"] == 61
     for half in (slice(0, W), slice(W, 2 * W)):
@@ -127,7 +130,7 @@ def test_side_by_side_with_controllers(gl, tmp_path):
 
 
 # ---- framing at 1000 times the default R or L1 ------------------------------
-@pytest.mark.parametrize("name", list(MORPHS))
+@pytest.mark.parametrize("name", morphing())
 def test_moving_part_framed_at_1000x_default(gl, name):
     """The camera's projection of the bob (ball) lands inside the image on red pixels.
 
@@ -139,12 +142,10 @@ def test_moving_part_framed_at_1000x_default(gl, name):
     base = SYSTEMS[name]()
     system = base.grow(1000 * getattr(base.params, base.growth_parameter))
     q0, qd0 = START[name]
-    D = np.array(base.target_signs, float)
-    traj = simulate(system, form="dimensionless", q0=D * np.array(q0), qd0=D * np.array(qd0),
-                    duration=3.0)
+    traj = pair.run_original(system, q0, qd0, 3.0)
     assert traj.status == "ok"
     q, qd = system.scaling().state_back(traj.q[::40], traj.qd[::40])
-    with R.SystemView(system, "joint", W, H) as view:
+    with C.SystemView(system, "joint", W, H) as view:
         plan = view.plan_camera(q, qd, top_reserve=0.25)
         assert plan.half_ref < 10  # framed locally, not on the scale of R or L1
         for i in range(len(q)):
@@ -163,40 +164,35 @@ def test_moving_part_framed_at_1000x_default(gl, name):
 # ---- labels and errors ---------------------------------------------------------
 def test_label_burns_the_top_band_only():
     frame = np.full((H, W, 3), 40, np.uint8)
-    out = R.burn_label(frame.copy(), ["rotary pendulum", "R = 215 m = 1000 l", "t = 1 s"],
-                       R._font(H))
-    band = 6 + 3 * R.label_step(R._font(H))
+    out = L.burn_label(frame.copy(), ["rotary pendulum", "R = 215 m = 1000 l", "t = 1 s"],
+                       L._font(H))
+    band = 6 + 3 * L.label_step(L._font(H))
     assert (out[:band] != 40).any()
     assert (out[band:] == 40).all()
-    assert "= 1000 l" in R.growth_text(SYSTEMS["rotary_pendulum"]().grow(215.0))
+    assert "= 1000 l" in L.growth_text(SYSTEMS["rotary_pendulum"]().grow(215.0))
 
 
 def test_bad_input_is_a_clear_value_error(tmp_path):
     traj = simulate(SYSTEMS["cart_pole"](), duration=0.1)
+    pendubot = SYSTEMS["pendubot"]()
+    original, target = pair.run_pair(pendubot, None, None, [0, 0], [0, 0], 0.1)
     good = tmp_path / "x.mp4"
     cases = [
-        (lambda: R.render_trajectory("cart_pole", traj, tmp_path / "x.avi"), ".mp4"),
-        (lambda: R.render_trajectory("cart_pole", traj, good, fps=0), "fps"),
-        (lambda: R.render_trajectory("cart_pole", traj, good, fps=-5), "fps"),
-        (lambda: R.render_trajectory("cart_pole", traj, good, width=161), "width"),
-        (lambda: R.render_trajectory("nope", traj, good), "unknown system"),
-        (lambda: R.render_trajectory("rotary_pendulum", traj, good), "trajectory is of"),
-        (lambda: R.render_side_by_side("nope", q0=[0, 0], duration=1, path=good),
-         "unknown system"),
-        (lambda: R.render_side_by_side("cart_pole", q0=[0, 0], duration=1, path=good),
-         "does not morph"),
-        (lambda: R.render_side_by_side("pendubot", q0=[0, 0], duration=0, path=good),
-         "duration"),
-        (lambda: R.render_side_by_side("pendubot", q0=[0, 0], duration=-1, path=good),
-         "duration"),
-        (lambda: R.render_side_by_side("pendubot", q0=[0, 0, 0], duration=1, path=good),
-         "q0"),
-        (lambda: R.render_side_by_side("pendubot", q0=[0, 0], duration=1, path=good,
-                                       family="bogus"), "family"),
-        (lambda: R.render_side_by_side("pendubot", value=-1.0, q0=[0, 0], duration=1,
-                                       path=good), "positive"),
-        (lambda: R.render_side_by_side("pendubot", q0=[0, 0], duration=1,
-                                       path=tmp_path / "missing" / "x.mp4"), "folder"),
+        (lambda: R.render_trajectory(traj, tmp_path / "x.avi"), ".mp4"),
+        (lambda: R.render_trajectory(traj, good, fps=0), "fps"),
+        (lambda: R.render_trajectory(traj, good, fps=-5), "fps"),
+        (lambda: R.render_trajectory(traj, good, width=161), "width"),
+        (lambda: R.render_trajectory("cart_pole", good), "Trajectory"),
+        (lambda: R.render_side_by_side(traj, target, good), "dimensionless or morphed"),
+        (lambda: R.render_side_by_side(target, original, good), "original must be"),
+        (lambda: R.render_side_by_side(original, original, good), "not of pendubot's target"),
+        (lambda: R.render_side_by_side(original, target, tmp_path / "missing" / "x.mp4"),
+         "folder"),
+        (lambda: pair.run_pair(pendubot, None, None, [0, 0], [0, 0], 0), "duration"),
+        (lambda: pair.run_pair(pendubot, None, None, [0, 0], [0, 0], -1), "duration"),
+        (lambda: pair.run_pair(pendubot, None, None, [0, 0, 0], [0, 0], 1), "coordinates"),
+        (lambda: pair.run_pair(pendubot, None, "bogus", [0, 0], [0, 0], 1), "family"),
+        (lambda: pair.run_pair(pendubot, -1.0, None, [0, 0], [0, 0], 1), "positive"),
     ]
     for call, words in cases:
         with pytest.raises(ValueError, match=words):
@@ -213,5 +209,5 @@ def test_no_gl_context_is_a_clear_runtime_error(monkeypatch):
     monkeypatch.setattr(mujoco, "Renderer", broken)
     model = mujoco.MjModel.from_xml_string("<mujoco/>")
     with pytest.raises(RuntimeError, match="OpenGL context"):
-        R.make_renderer(model, 16, 16)
-    assert R.gl_available() is False
+        C.make_renderer(model, 16, 16)
+    assert C.gl_available() is False

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from morphval.studies import scenarios as SC
+from morphval.studies.verdict import SETTLE_BAND
 
 SCENARIOS = SC.all_scenarios()
 
@@ -14,7 +15,7 @@ def test_verdict_matches_the_thesis_or_the_explained_finding(scenario):
     assert verdict["passed"]
     assert verdict["peak_input"] > 0 and np.isfinite(verdict["final_error"])
     if verdict["stabilized"]:
-        assert verdict["final_error"] <= SC.SETTLE_BAND and verdict["settling_time"] is not None
+        assert verdict["final_error"] <= SETTLE_BAND and verdict["settling_time"] is not None
 
 
 def test_forms_of_one_scenario_agree():

@@ -31,7 +31,7 @@ def test_limit_of_dimensionless_form_is_morphed_form_and_target(name, family):
 @pytest.mark.parametrize("name,family", MORPH_CASES)
 def test_derived_order_matches_the_hand_derivation(name, family):
     """The docstrings' hand-derived orders against sympy's leading powers."""
-    assert dv.convergence_order(S.get(name), family) == S.SYSTEMS[name].expected_order[family]
+    assert dv.convergence_order(S.get(name), family) == S.get(name).growth_family(family).expected_order
 
 
 def test_derivation_detects_a_wrong_term():

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import morph
 from ..sim.plant import MujocoPlant
-from ..systems import MORPHS, SYSTEMS, System
+from ..systems import SYSTEMS, System, lookup, morphing
 
 #: The issue's bar for MuJoCo against the analytic M and bias. Measured worst
 #: cases are ~1e-12, set by the 1e-12 relative inertia given to point masses
@@ -73,7 +73,7 @@ def rescale_error(system: System, q, qd, u) -> float:
 
 
 def check_system(name: str, *, states: int = 100, n_random: int = 3, seed: int = 0) -> SystemResult:
-    cls = SYSTEMS[name]
+    cls = lookup(name)
     rng = np.random.default_rng(seed)
     m_err = b_err = u_err = r_err = 0.0
     sets = parameter_sets(cls, n_random, rng)
@@ -98,10 +98,10 @@ def check_system(name: str, *, states: int = 100, n_random: int = 3, seed: int =
 def check_morphs(names=None, *, engines=("analytic", "mujoco"), seed: int = 0):
     """Every morph in ``names`` (default: all four) for every family and engine."""
     results = []
-    for name in names or MORPHS:
-        if name not in MORPHS:
+    for name in morphing() if names is None else names:
+        if lookup(name).target is None:
             continue
-        for family in SYSTEMS[name].families:
+        for family in lookup(name).family_names():
             for engine in engines:
                 results.append(morph.convergence(name, family=family, engine=engine, seed=seed))
     return results
@@ -115,8 +115,28 @@ def run(names=None, *, states: int = 100, seed: int = 0, progress=None) -> dict:
         systems.append(check_system(name, states=states, seed=seed))
         if progress:
             progress(systems[-1])
-    morphs = check_morphs([n for n in names if n in MORPHS], seed=seed)
+    morphs = check_morphs([n for n in names if lookup(n).target is not None], seed=seed)
     return {"systems": [s.asdict() for s in systems],
             "morphs": [m.asdict() for m in morphs],
             "tolerance": MUJOCO_TOLERANCE,
             "passed": all(s.passed for s in systems) and all(m.passed for m in morphs)}
+
+
+def table(doc: dict) -> str:
+    """The cross-check as a plain-text table (systems, then morphs)."""
+    lines = [f"{'system':<17}{'variant':<9}{'states':>7}{'M rel err':>12}{'bias rel err':>14}"
+             f"{'rescale err':>13}  result"]
+    for s in doc["systems"]:
+        lines.append(f"{s['name']:<17}{s['variant']:<9}{s['states']:>7}"
+                     f"{s['mass_matrix_rel_err']:>12.1e}{s['bias_rel_err']:>14.1e}"
+                     f"{s['dimensionless_rel_err']:>13.1e}  {'pass' if s['passed'] else 'FAIL'}")
+    lines.append(f"(tolerance {doc['tolerance']:g} relative for M and bias)")
+    if doc["morphs"]:
+        lines += ["", f"{'morph':<34}{'family':<13}{'engine':<10}{'order':>7}{'expected':>10}  result"]
+        for m in doc["morphs"]:
+            pair = f"{m['original']} -> {m['target']} ({m['parameter']})"
+            lines.append(f"{pair:<34}{m['family']:<13}{m['engine']:<10}{m['order']:>7.3f}"
+                         f"{m['expected_order']:>10}  {'pass' if m['passed'] else 'FAIL'}")
+    lines.append("")
+    lines.append("ALL CHECKS PASSED" if doc["passed"] else "SOME CHECKS FAILED")
+    return "\n".join(lines)

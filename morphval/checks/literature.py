@@ -25,12 +25,12 @@ import numpy as np
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from . import derivation as dv
+from ..systems import lagrange as lg
 from ..sim.simulate import simulate
 from ..systems import SYSTEMS
 
 
-def _lambdify(lag: dv.Lagrangian, p):
+def _lambdify(lag: lg.Lagrangian, p):
     """(M(q), h(q, q')) as numpy functions of a parameter object ``p``."""
     names = sorted(s.name for s in (lag.mass_matrix.free_symbols | lag.bias.free_symbols)
                    - set(lag.q) - set(lag.qd))
@@ -51,12 +51,12 @@ def _ball_beam_model(p, *, ball_angle, point_mass=False, diagonal_mass=False):
     q, qd = [theta, r], [thd, rd]
     off = 0 if point_mass else s.R_o + s.H
     centre = [r * sp.cos(theta) - off * sp.sin(theta), r * sp.sin(theta) + off * sp.cos(theta)]
-    v2 = dv.speed2(centre, q, qd)
-    spin = 0 if point_mass else dv.rate(ball_angle(theta, r, s.R_o), q, qd)
+    v2 = lg.speed2(centre, q, qd)
+    spin = 0 if point_mass else lg.rate(ball_angle(theta, r, s.R_o), q, qd)
     J_B = 0 if point_mass else s.J_B
     T = (s.J_beam * thd ** 2 + J_B * spin ** 2 + s.m * v2) / 2
     V = s.m * s.g * centre[1] + s.m_B * s.g * s.l_beam * sp.cos(theta)
-    lag = dv.Lagrangian(q, qd, T, V, sp.Matrix([[1], [0]]))
+    lag = lg.Lagrangian(q, qd, T, V, sp.Matrix([[1], [0]]))
     M, h = _lambdify(lag, p)
     if not diagonal_mass:
         return M, h
@@ -124,3 +124,11 @@ def drift_table(duration: float = 1.0) -> list[dict]:
                          "final_error": [float(e) for e in err[-1]],
                          "coordinates": list(SYSTEMS[name].coordinates)})
     return rows
+
+
+def table(rows: list[dict]) -> str:
+    lines = [f"{'system':<11}{'model':<18}{'max error over 1 s (per coordinate)':<40}"]
+    for r in rows:
+        errs = ", ".join(f"{c} {e:.1e}" for c, e in zip(r["coordinates"], r["max_error"]))
+        lines.append(f"{r['system']:<11}{r['model']:<18}{errs}")
+    return "\n".join(lines)

@@ -18,10 +18,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..sim.plant import MujocoPlant
-from ..systems import SYSTEMS, System
+from ..systems import System, lookup, morphing
 
-#: the growth values' reference length: P / reference = k7 (ball_arc), 1/k2 (others)
-REFERENCE = {"ball_arc": "R_o", "rotary_pendulum": "l", "pendubot": "L2", "two_link": "L2"}
 #: default sweep: P = reference * 10^1 ... 10^4, three decades
 DEFAULT_DECADES = (1.0, 4.0)
 DEFAULT_POINTS = 7
@@ -50,7 +48,7 @@ class MorphResult:
 
 
 def default_values(system: System, decades=DEFAULT_DECADES, points=DEFAULT_POINTS):
-    ref = getattr(system.params, REFERENCE[system.name])
+    ref = system.reference()
     return list(ref * np.logspace(*decades, points))
 
 
@@ -78,11 +76,14 @@ def _accelerations(system: System, engine: str):
 
 
 def vector_field_error(original: System, target: System, states, engine: str) -> float:
-    """max over states of |D qn''_original - qn''_target| at matched states."""
-    D = np.array(original.target_signs, float)
+    """max over states of |qn''_original - qn''_target| at matched states, both in the
+    target's coordinates (``System.from_target`` and ``to_target``)."""
     f_orig, f_target = _accelerations(original, engine), _accelerations(target, engine)
-    return max(float(np.max(np.abs(D * f_orig(D * q, D * qd, u) - f_target(q, qd, u))))
-               for q, qd, u in states)
+
+    def error(q, qd, u):
+        a_orig, _ = original.to_target(f_orig(*original.from_target(q, qd), u), qd)
+        return float(np.max(np.abs(a_orig - f_target(q, qd, u))))
+    return max(error(q, qd, u) for q, qd, u in states)
 
 
 def fit_order(values, errors) -> float:
@@ -94,18 +95,17 @@ def fit_order(values, errors) -> float:
 def convergence(name: str, *, family: str | None = None, values=None, engine: str = "analytic",
                 states: int = 20, seed: int = 0, base: System | None = None) -> MorphResult:
     """The vector-field error of the morph of ``name`` over ``values`` of its growth parameter."""
-    cls = SYSTEMS[name]
+    cls = lookup(name)
     if cls.target is None:
-        raise ValueError(f"{name} does not morph; morphing systems: "
-                         f"{', '.join(n for n, c in SYSTEMS.items() if c.target)}")
+        raise ValueError(f"{name} does not morph; morphing systems: {', '.join(morphing())}")
     system = base or cls()
-    family = system.family(family)
+    growth = system.growth_family(family)
     values = default_values(system) if values is None else list(values)
-    target = SYSTEMS[cls.target](system.target_params(family))
+    target = system.target_system(growth.name)
     samples = matched_states(target, states, seed)
-    errors = [vector_field_error(system.grow(v, family), target, samples, engine) for v in values]
+    errors = [vector_field_error(system.grow(v, growth.name), target, samples, engine)
+              for v in values]
     order = fit_order(values, errors)
-    expected = cls.expected_order[family]
-    return MorphResult(name, cls.target, cls.growth_parameter, family, engine,
-                       [float(v) for v in values], errors, order, expected,
-                       bool(abs(order - expected) <= ORDER_TOLERANCE))
+    return MorphResult(name, cls.target.name, cls.growth_parameter, growth.name, engine,
+                       [float(v) for v in values], errors, order, growth.expected_order,
+                       bool(abs(order - growth.expected_order) <= ORDER_TOLERANCE))

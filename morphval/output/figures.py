@@ -9,8 +9,6 @@ import os
 
 import numpy as np
 
-from ..studies.scenarios import dimensional
-
 #: figure -> (title, [(scenario, label, style)], [(coordinate index, y label)])
 FIGURES = {
     "figure_4_2": ("Figure 4.2: cart-pole, full vs dimensionless",
@@ -52,8 +50,8 @@ def draw(runs: dict, out: str) -> list[str]:
         for ax, (i, ylabel) in zip(np.atleast_1d(axes), panels):
             for name, label, style in curves:
                 scenario, verdict, traj = runs[name]
-                t, q, _ = dimensional(scenario, traj)
-                ax.plot(t, q[:, i], style, lw=1.2, label=label)
+                dim = traj.dimensional()
+                ax.plot(dim.t, dim.q[:, i], style, lw=1.2, label=label)
             ax.set_xlabel("t [s]  (dimensionless time x gamma)")
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)

@@ -27,10 +27,7 @@ beyond ``state_limit``. The trajectory keeps everything up to that time.
 """
 from __future__ import annotations
 
-import csv
-import json
 import math
-from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -40,7 +37,8 @@ from controllers.base import ControllerSingularity
 
 from ..systems import mjcf_util as mu
 from .plant import reduction
-from ..systems import SYSTEMS, System
+from ..systems import System
+from .trajectory import Trajectory
 
 ODE_RTOL, ODE_ATOL = 1e-11, 1e-12
 STATE_LIMIT = 1e6
@@ -50,60 +48,6 @@ BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQP
 
 class Diverged(Exception):
     """Raised inside a rollout to stop it; reported in the Trajectory."""
-
-
-@dataclass
-class Trajectory:
-    """A rollout in the thesis's coordinates of its form (see module docstring)."""
-
-    system: str
-    form: str
-    engine: str
-    variant: str
-    controller: str | None
-    params: dict
-    coordinates: tuple
-    inputs: tuple
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    u: np.ndarray
-    status: str = "ok"
-    diverged_at: float | None = None
-    cause: str | None = None
-    settings: dict = field(default_factory=dict)
-
-    @property
-    def diverged(self) -> bool:
-        return self.status == "diverged"
-
-    def asdict(self) -> dict:
-        """The document of ``morphval simulate --json`` (DESIGN.md keys, and more)."""
-        return {"system": self.system, "form": self.form, "engine": self.engine,
-                "variant": self.variant, "controller": self.controller, "params": self.params,
-                "coordinates": list(self.coordinates), "inputs": list(self.inputs),
-                "settings": self.settings, "t": self.t.tolist(), "q": self.q.tolist(),
-                "qd": self.qd.tolist(), "u": self.u.tolist(), "status": self.status,
-                "diverged_at": self.diverged_at, "cause": self.cause}
-
-    def save(self, path: str) -> None:
-        """CSV (one row per sample, named columns) or NPZ, by the file's suffix."""
-        if path.endswith(".npz"):
-            np.savez(path, t=self.t, q=self.q, qd=self.qd, u=self.u,
-                     meta=json.dumps({k: v for k, v in self.asdict().items()
-                                      if k not in ("t", "q", "qd", "u")}))
-            return
-        if not path.endswith(".csv"):
-            raise ValueError(f"trajectory file must end in .csv or .npz, got {path!r}")
-        header = (["t"] + list(self.coordinates) + [c + "_dot" for c in self.coordinates]
-                  + list(self.inputs))
-        with open(path, "w", newline="") as f:
-            f.write(f"# {self.system} {self.form} {self.engine} {self.variant} "
-                    f"controller={self.controller} status={self.status} cause={self.cause}\n")
-            writer = csv.writer(f)
-            writer.writerow(header)
-            for row in np.column_stack([self.t, self.q, self.qd, self.u]):
-                writer.writerow([f"{v:.17g}" for v in row])
 
 
 def _check_state(t, q, qd, limit):
@@ -159,7 +103,7 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
     """
     if not (duration > 0 and math.isfinite(duration)):
         raise ValueError(f"duration must be positive and finite, got {duration}")
-    coords, q0, qd0 = _initial(system, form, q0, qd0)
+    _, q0, qd0 = _initial(system, form, q0, qd0)
     if engine == "analytic":
         if variant != "joint":
             raise ValueError("the analytic engine has no contact variant")
@@ -172,20 +116,16 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
         settings = run.pop("settings")
     else:
         raise ValueError(f"engine must be mujoco or analytic, got {engine!r}")
-    inputs = system.inputs if form == "full" else tuple(f"{u}_N" for u in system.inputs)
-    return Trajectory(system.name, form, engine, variant,
+    return Trajectory(system, form, engine, variant,
                       getattr(controller, "name", None) if controller else None,
-                      system.params.asdict(), coords, inputs, settings=settings, **run)
+                      family=system.family(family) if form == "morphed" else None,
+                      settings=settings, **run)
 
 
 # --------------------------------------------------------------------------
 def _model_systems(system, form, family, plant):
-    """(nominal, true) dimensional systems behind a form: the target at the limit if morphed."""
-    plant = plant or system
-    if form == "morphed":
-        return (SYSTEMS[system.target](system.target_params(family)),
-                SYSTEMS[plant.target](plant.target_params(family)))
-    return system, plant
+    """(nominal, true) dimensional systems behind a form (``System.behind``)."""
+    return system.behind(form, family), (plant or system).behind(form, family)
 
 
 def _ode_field(system, form, family, plant):

@@ -4,17 +4,17 @@ trajectory become its target's, and how large is large enough?
 At each growth value P the MuJoCo model of the original (``System.grow``) and
 the MuJoCo model of the target (at ``System.target_params``) start from the
 same dimensionless state (the target's coordinates, mapped to the original's
-by ``target_signs``) and run
+by ``System.from_target``; ``studies.pair``) and run
 
 * open loop (zero input) over ``OPEN_HORIZON`` units of dimensionless time,
   short enough that the pendulums have not fallen far; the error is the
   largest difference of the dimensionless coordinates over the run, and the
   final-state error that at its end;
-* closed loop (where the thesis has a controller) with the original's law in
-  its dimensionless form at P and the morphed law on the target, over
-  ``CLOSED_HORIZONS``; reported are the trajectory error and whether the
-  original stabilized (every coordinate within ``STABLE_BAND`` of the goal
-  over the last fifth of the run).
+* closed loop (where the system has a default law) with the original's law
+  in its dimensionless form at P and the morphed law on the target, the
+  dimensionless gains held, over the system's ``closed_loop_horizon``;
+  reported are the trajectory error and whether the original stabilized
+  (``studies.verdict``, judged in the target's dimensionless coordinates).
 
 The open-loop errors' log-log slope is the study's fitted order, checked
 against the vector-field order (``morph``); "large enough" is the smallest P
@@ -41,11 +41,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..checks import morph
-from ..sim.simulate import simulate
-from ..systems import SYSTEMS, System
+from ..systems import lookup, morphing
+from . import pair
+from . import verdict as V
 
 OPEN_HORIZON = 2.0
-STABLE_BAND = 0.05
 DEFAULT_TOLERANCE = 1e-2
 #: the study's fitted order passes within this of the vector-field order:
 #: trajectories inherit the vector field's order over a fixed horizon; the
@@ -74,87 +74,50 @@ class StudySpec:
 
 def default_state(original: str) -> tuple[tuple, tuple]:
     """A dimensionless start in the target's coordinates: off the goal, small angles."""
-    coords = SYSTEMS[SYSTEMS[original].target].dimensionless_coordinates
+    coords = lookup(original).target.dimensionless_coordinates
     q0 = tuple(0.1 if c.startswith("theta") else 1.0 for c in coords)
     return q0, (0.0,) * len(coords)
-
-
-def closed_loop_laws(base: System, original: System, family: str):
-    """(the original's dimensionless law at P, the morphed law on the target), or None.
-
-    The dimensionless gains are held at the base system's as P grows (the
-    thesis's morphing keeps the dimensionless law's constants; holding the
-    dimensional gains instead would send e.g. the two-link's K_1n ~ 1/L1^2 to 0).
-    """
-    from controllers import controlled_lagrangian as cl
-    from controllers import pendubot_ida_pbc as ida
-    from controllers import two_link_robust as robust
-
-    if base.name == "rotary_pendulum":
-        return (cl.RotaryPendulumCL(original, "dimensionless", cl.ROTARY_GAINS),
-                cl.RotaryPendulumCL(base, "morphed", cl.ROTARY_GAINS))
-    if base.name == "pendubot":
-        gains = ida.dimensionless_gains(base.params)
-        return (ida.IdaPbcDimensionless(original.dimensionless_groups(), gains),
-                ida.IdaPbcMorphed(base.cart_mass_ratio(family), gains))
-    if base.name == "two_link":
-        gains = robust.RobustGainsN.from_full(base.params, robust.RobustGains())
-        return (robust.RobustDimensionless(original, gains),
-                robust.RobustMorphed(base, gains, family=family))
-    return None
-
-
-#: closed-loop horizons in dimensionless time, long enough for the thesis's laws
-#: to settle (rotary pendulum ~40 s = 270 t/gamma; two-link morphed ~70 s = 220)
-CLOSED_HORIZONS = {"rotary_pendulum": 300.0, "pendubot": 60.0, "two_link": 250.0}
-
-
-def _stabilized(traj, goal) -> bool:
-    if traj.diverged:
-        return False
-    err = np.max(np.abs(traj.q - goal), axis=1)
-    tail = traj.t >= traj.t[-1] * 0.8
-    return bool(np.all(err[tail] <= STABLE_BAND))
 
 
 @functools.lru_cache(maxsize=4)
 def _target_runs(spec: StudySpec):
     """The target's open-loop and closed-loop runs: the same at every growth value,
     so each process computes them once per study."""
-    base = SYSTEMS[spec.original]()
-    target_system = SYSTEMS[base.target](base.target_params(spec.family))
-    q0, qd0 = np.array(spec.q0), np.array(spec.qd0)
-    open_loop = simulate(target_system, form="dimensionless", q0=q0, qd0=qd0,
-                         duration=spec.open_horizon)
-    laws = closed_loop_laws(base, base, spec.family) if spec.closed_loop else None
-    closed = (simulate(base, form="morphed", controller=laws[1], q0=q0, qd0=qd0,
-                       duration=spec.closed_horizon, family=spec.family) if laws else None)
-    return open_loop, closed
+    base = lookup(spec.original)()
+    closed = spec.closed_loop and base.default_controller is not None
+    laws = pair.held_laws(None, base, base, spec.family) if closed else (None, None)
+    open_loop = pair.run_target(base, spec.family, spec.q0, spec.qd0, spec.open_horizon)
+    closed_loop = (pair.run_target(base, spec.family, spec.q0, spec.qd0, spec.closed_horizon,
+                                   laws[1]) if closed else None)
+    return open_loop, closed_loop
+
+
+def _difference(a, b):
+    """Per sample, max over coordinates of |a - b| in the target's coordinates."""
+    qa, qb = a.in_target().q, b.q
+    n = min(len(qa), len(qb))
+    return np.max(np.abs(qa[:n] - qb[:n]), axis=1)
 
 
 def run_point(spec: StudySpec, value: float) -> dict:
     """One growth value: open-loop and closed-loop errors (see module docstring)."""
-    base = SYSTEMS[spec.original]()
+    base = lookup(spec.original)()
     original = base.grow(value, spec.family)
-    D = np.array(base.target_signs, float)
-    q0, qd0 = np.array(spec.q0), np.array(spec.qd0)
     point = {"value": float(value), "open_loop_error": None, "final_state_error": None,
              "closed_loop_error": None, "stabilized": None, "status": "ok", "cause": None}
-    a = simulate(original, form="dimensionless", q0=D * q0, qd0=D * qd0, duration=spec.open_horizon)
+    a = pair.run_original(original, spec.q0, spec.qd0, spec.open_horizon)
     b, d = _target_runs(spec)
     if a.diverged or b.diverged:
         point.update(status="diverged", cause=a.cause or b.cause)
         return point
-    n = min(len(a.t), len(b.t))
-    err = np.max(np.abs(a.q[:n] * D - b.q[:n]), axis=1)
+    err = _difference(a, b)
     point.update(open_loop_error=float(np.max(err)), final_state_error=float(err[-1]))
-    laws = closed_loop_laws(base, original, spec.family) if spec.closed_loop else None
-    if laws:
-        c = simulate(original, form="dimensionless", controller=laws[0], q0=D * q0, qd0=D * qd0,
-                     duration=spec.closed_horizon)
-        n = min(len(c.t), len(d.t))
-        point["closed_loop_error"] = float(np.max(np.abs(c.q[:n] * D - d.q[:n])))
-        point["stabilized"] = _stabilized(c, np.zeros(len(q0)))
+    if d is not None:
+        law = pair.held_laws(None, base, original, spec.family)[0]
+        c = pair.run_original(original, spec.q0, spec.qd0, spec.closed_horizon, law)
+        point["closed_loop_error"] = float(np.max(_difference(c, d)))
+        point["stabilized"] = V.stabilized(c.t, c.in_target().q, np.zeros(len(spec.q0)),
+                                           diverged=c.diverged)
         if c.diverged:
             point.update(status="diverged", cause=c.cause)
     return point
@@ -183,10 +146,9 @@ def study(original: str, *, family: str | None = None, values=None, out: str = "
           closed_loop: bool = True, closed_horizon: float | None = None,
           progress=None) -> dict:
     """Run (or resume) the growth study of ``original``; the JSON document of ``morphval study``."""
-    cls = SYSTEMS[original]
+    cls = lookup(original)
     if cls.target is None:
-        raise ValueError(f"{original} does not morph; morphing systems: "
-                         f"{', '.join(n for n, c in SYSTEMS.items() if c.target)}")
+        raise ValueError(f"{original} does not morph; morphing systems: {', '.join(morphing())}")
     base = cls()
     family = base.family(family)
     values = sorted(float(v) for v in (values if values is not None else morph.default_values(base)))
@@ -194,7 +156,7 @@ def study(original: str, *, family: str | None = None, values=None, out: str = "
         raise ValueError("a study needs at least two positive growth values")
     dq0, dqd0 = default_state(original)
     spec = StudySpec(original, family, tuple(values), tuple(q0 or dq0), tuple(qd0 or dqd0),
-                     closed_horizon=closed_horizon or CLOSED_HORIZONS.get(original, 60.0),
+                     closed_horizon=closed_horizon or cls.closed_loop_horizon,
                      closed_loop=closed_loop)
     os.makedirs(os.path.join(out, "points"), exist_ok=True)
     points = {}
@@ -226,14 +188,14 @@ def study(original: str, *, family: str | None = None, values=None, out: str = "
 
 
 def summarize(spec: StudySpec, points: list[dict], tolerance: float) -> dict:
-    cls = SYSTEMS[spec.original]
+    cls = lookup(spec.original)
     good = [p for p in points if p["open_loop_error"]]
     order = (morph.fit_order([p["value"] for p in good], [p["open_loop_error"] for p in good])
              if len(good) >= 2 else float("nan"))
-    expected = cls.expected_order[spec.family]
+    expected = cls().growth_family(spec.family).expected_order
     below = [p["value"] for p in points
              if p["open_loop_error"] is not None and p["open_loop_error"] < tolerance]
-    return {"original": spec.original, "target": cls.target, "parameter": cls.growth_parameter,
+    return {"original": spec.original, "target": cls.target.name, "parameter": cls.growth_parameter,
             "family": spec.family, "q0": list(spec.q0), "qd0": list(spec.qd0),
             "open_horizon": spec.open_horizon, "closed_horizon": spec.closed_horizon,
             "points": points, "fitted_order": order, "expected_order": expected,
@@ -279,3 +241,34 @@ def plot(doc: dict, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def table(doc: dict) -> str:
+    """One study's points as a plain-text table, with its order and large-enough value."""
+    lines = [f"{doc['original']} -> {doc['target']} as {doc['parameter']} grows ({doc['family']})",
+             f"{doc['parameter']:>12}{'open loop':>12}{'final':>12}{'closed loop':>13}  stabilized"]
+    fmt = lambda v: "-" if v is None else f"{v:.2e}"  # noqa: E731
+    for p in doc["points"]:
+        lines.append(f"{p['value']:>12.4g}{fmt(p['open_loop_error']):>12}"
+                     f"{fmt(p['final_state_error']):>12}{fmt(p['closed_loop_error']):>13}  "
+                     f"{'-' if p['stabilized'] is None else p['stabilized']}"
+                     + (f"  ({p['status']}: {p['cause']})" if p["status"] != "ok" else ""))
+    le = doc["large_enough"]
+    lines += [f"fitted order {doc['fitted_order']:.3f} (vector field: {doc['expected_order']})",
+              f"large enough for error < {le['tolerance']:g}: {doc['parameter']} = "
+              + ("not reached" if le["value"] is None else f"{le['value']:.4g}")]
+    return "\n".join(lines)
+
+
+def summary_table(docs: list[dict]) -> str:
+    lines = [f"{'study':<34}{'order':>7}{'v.f.':>6}{'large enough (err<1e-2)':>25}"
+             f"{'closed loop stabilized':>24}"]
+    for d in docs:
+        le = d["large_enough"]["value"]
+        stab = [p["stabilized"] for p in d["points"]]
+        stab_text = "-" if stab[0] is None else f"{sum(stab)}/{len(stab)} values"
+        lines.append(f"{d['original'] + ' -> ' + d['target']:<34}{d['fitted_order']:>7.3f}"
+                     f"{d['expected_order']:>6}"
+                     f"{(d['parameter'] + ' = ' + format(le, '.3g') + ' m') if le else 'not reached':>25}"
+                     f"{stab_text:>24}")
+    return "\n".join(lines)

@@ -1,28 +1,91 @@
-"""The seven systems of the thesis, by name (DESIGN.md, "The systems")."""
+"""Every system morphval knows, found rather than listed.
+
+A system is a ``System`` subclass with a ``name``. The thesis's seven live one
+per module in this package and are found by looking through its modules, the
+way dm_control's suite finds its domains: adding a module adds a system, with
+no table to edit. A user's own file joins them through ``load_file`` (the
+command line's ``--system-file``), after which every command and function
+that takes a system name knows its systems too.
+"""
 from __future__ import annotations
 
-from .ball_arc import BallArc
-from .ball_beam import BallBeam
-from .base import FORMS, ParameterError, System
-from .cart_pole import CartPole
-from .cart_pole_fa import CartPoleFA
-from .pendubot import Pendubot
-from .rotary_pendulum import RotaryPendulum
-from .two_link import TwoLink
+import difflib
+import importlib
+import importlib.util
+import inspect
+import os
+import pkgutil
+import sys
 
-SYSTEMS: dict[str, type[System]] = {
-    cls.name: cls
-    for cls in (BallBeam, BallArc, CartPole, RotaryPendulum, Pendubot, TwoLink, CartPoleFA)
-}
-#: the four morphing pairs, original -> target
-MORPHS = {name: cls.target for name, cls in SYSTEMS.items() if cls.target}
+from .base import FORMS, Framing, GrowthFamily, ParameterError, System
+
+#: name -> System subclass: the package's systems in thesis order, then loaded ones
+SYSTEMS: dict[str, type[System]] = {}
+
+
+def register(cls: type[System]) -> type[System]:
+    """Make ``cls`` known by its name (its target too); returns it, so it can decorate."""
+    if not (inspect.isclass(cls) and issubclass(cls, System) and cls.name):
+        raise ValueError(f"{cls!r} is not a System subclass with a name")
+    known = SYSTEMS.get(cls.name)
+    if known is not None and known is not cls and known.__module__ != cls.__module__:
+        raise ValueError(f"system name {cls.name!r} is taken by {known.__module__}.{known.__name__}")
+    SYSTEMS[cls.name] = cls
+    if cls.target is not None and cls.target.name not in SYSTEMS:
+        register(cls.target)
+    return cls
+
+
+def systems_in(module) -> list[type[System]]:
+    """The named System subclasses a module defines (not those it imports)."""
+    return [obj for obj in vars(module).values()
+            if inspect.isclass(obj) and issubclass(obj, System) and obj.name
+            and obj.__module__ == module.__name__]
+
+
+def _discover() -> None:
+    found = []
+    for info in pkgutil.iter_modules(__path__):
+        found += systems_in(importlib.import_module(f"{__name__}.{info.name}"))
+    for cls in sorted(found, key=lambda c: tuple(int(s) for s in c.section.split("."))):
+        register(cls)
+
+
+def load_file(path: str) -> list[type[System]]:
+    """Import the Python file ``path`` and register the systems it defines.
+
+    The file is an ordinary module: it imports ``morphval.systems.base`` (and
+    may import any package system to build on) and defines one or more
+    ``System`` subclasses with a ``name``. Returns them in definition order.
+    """
+    path = os.fspath(path)
+    if not (path.endswith(".py") and os.path.isfile(path)):
+        raise ValueError(f"system file must be an existing .py file, got {path!r}")
+    name = "morphval_user_" + os.path.splitext(os.path.basename(os.path.abspath(path)))[0]
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    found = systems_in(module)
+    if not found:
+        raise ValueError(f"system file {path} defines no System subclass with a name")
+    for cls in found:
+        register(cls)
+    return found
+
+
+def lookup(name: str) -> type[System]:
+    """The System subclass called ``name``, or a ValueError suggesting the closest."""
+    if name in SYSTEMS:
+        return SYSTEMS[name]
+    close = difflib.get_close_matches(str(name), SYSTEMS, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise ValueError(f"unknown system {name!r}{hint} (known: {', '.join(SYSTEMS)})")
 
 
 def get(name: str, **params) -> System:
     """The system ``name`` with parameters ``params`` (others at their defaults)."""
-    if name not in SYSTEMS:
-        raise KeyError(f"unknown system {name!r}; known: {', '.join(SYSTEMS)}")
-    cls = SYSTEMS[name]
+    cls = lookup(name)
     unknown = set(params) - set(cls.Params.names())
     if unknown:
         raise ParameterError(sorted(unknown)[0],
@@ -30,14 +93,25 @@ def get(name: str, **params) -> System:
     return cls(**params)
 
 
-__all__ = ["FORMS", "MORPHS", "SYSTEMS", "ParameterError", "System", "default_models", "get"]
+def morphing() -> list[str]:
+    """The names of the systems that morph (those with a target)."""
+    return [name for name, cls in SYSTEMS.items() if cls.target is not None]
 
 
 def default_models() -> dict[str, str]:
-    """File name -> MJCF text of every system and variant at default parameters (``models/``)."""
+    """File name -> MJCF text of every package system and variant at default parameters
+    (``models/``)."""
     models = {}
     for name, cls in SYSTEMS.items():
+        if not cls.__module__.startswith(__name__ + "."):
+            continue
         for variant in cls.variants:
             suffix = "" if variant == "joint" else f"_{variant}"
             models[f"{name}{suffix}.xml"] = cls().mjcf(variant).to_xml_string()
     return models
+
+
+_discover()
+
+__all__ = ["FORMS", "SYSTEMS", "Framing", "GrowthFamily", "ParameterError", "System",
+           "default_models", "get", "load_file", "lookup", "morphing", "register"]

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import mjcf_util as mu
-from .ball_beam import BallBeamParams, check_ball
-from .base import ParameterError, Params, System, param
+from .ball_beam import BallBeam, BallBeamParams, check_ball
+from .base import GrowthFamily, ParameterError, Params, System, param
 
 
 @dataclass(frozen=True)
@@ -71,11 +71,32 @@ class BallArc(System):
     inputs = ("tau_BA",)
     state_ranges = ((-np.pi, np.pi), (-np.pi / 2, np.pi / 2))
     variants = ("joint", "contact")
-    target = "ball_beam"
+    reference_length = "R_o"
+    framing = BallBeam.framing
+    target = BallBeam
     growth_parameter = "R"
-    families = ("fixed",)
+    families = (GrowthFamily(
+        "fixed", "R grows, everything else held (J_arc -> J_beam, m_a -> m_B, l_arc -> l_beam)",
+        expected_order=1, grow=lambda p, R: p.replace(R=R),
+        substitution=lambda k, epsilon: {k.k7: 1 / epsilon}),)
     target_signs = (1, 1)
-    expected_order = {"fixed": 1}
+
+    @staticmethod
+    def lagrangian(p):
+        """Eqs 3.2.1-3.2.2 (ball centre), 3.2.16 (ball angle), 3.2.26 (T), 3.2.28 (V)."""
+        import sympy as sp
+
+        from .lagrange import Lagrangian, coordinates, rate, speed2
+
+        q, qd = coordinates("theta", "phi")
+        theta, phi = q
+        centre = [(p.R + p.R_o) * sp.sin(phi - theta) + (p.R - p.H) * sp.sin(theta),
+                  (p.R + p.R_o) * sp.cos(phi - theta) - (p.R - p.H) * sp.cos(theta)]
+        theta_BA = theta - phi * (p.R + p.R_o) / p.R_o
+        T = (p.J_arc * qd[0] ** 2 + p.J_B * rate(theta_BA, q, qd) ** 2
+             + p.m * speed2(centre, q, qd)) / 2
+        V = p.m * p.g * centre[1] + p.m_a * p.g * p.l_arc * sp.cos(theta)
+        return Lagrangian(q, qd, T, V, sp.Matrix([[1], [0]]))
 
     # ---- full form, eqs 3.2.21-3.2.25 ------------------------------------
     @staticmethod
@@ -190,10 +211,6 @@ class BallArc(System):
         self.family(family)
         k = self.groups(self.params, np)
         return types.SimpleNamespace(**{n: k[n] for n in self.morphed_group_names()})
-
-    def grow(self, value, family=None):
-        self.family(family)
-        return BallArc(self.params.replace(R=value))
 
     def target_params(self, family=None):
         self.family(family)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import mjcf_util as mu
-from .base import ParameterError, Params, System, param
+from .base import Framing, ParameterError, Params, System, param
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,26 @@ class BallBeam(System):
     inputs = ("tau_BB",)
     state_ranges = ((-np.pi, np.pi), (-0.5, 0.5))
     variants = ("joint", "contact")
+    reference_length = "R_o"
+    framing = Framing(moving=(("geom", "ball"),), anchors=((0.0, 0.0, 0.0),),
+                      min_half=5.0, max_half=20.0)
+
+    @staticmethod
+    def lagrangian(p):
+        """Eqs 3.1.5-3.1.6 (ball centre), 3.1.15 (ball angle), 3.1.26 (T), 3.1.28 (V)."""
+        import sympy as sp
+
+        from .lagrange import Lagrangian, coordinates, rate, speed2
+
+        q, qd = coordinates("theta", "r")
+        theta, r = q
+        centre = [r * sp.cos(theta) - (p.R_o + p.H) * sp.sin(theta),
+                  r * sp.sin(theta) + (p.R_o + p.H) * sp.cos(theta)]
+        theta_B = theta - r / p.R_o
+        T = (p.J_beam * qd[0] ** 2 + p.J_B * rate(theta_B, q, qd) ** 2
+             + p.m * speed2(centre, q, qd)) / 2
+        V = p.m * p.g * centre[1] + p.m_B * p.g * p.l_beam * sp.cos(theta)
+        return Lagrangian(q, qd, T, V, sp.Matrix([[1], [0]]))
 
     # ---- full form, eqs 3.1.22-3.1.25 ------------------------------------
     @staticmethod

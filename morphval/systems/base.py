@@ -31,6 +31,7 @@ import dataclasses
 import math
 import types
 from dataclasses import dataclass, field, fields
+from typing import Callable
 
 import numpy as np
 
@@ -241,14 +242,59 @@ class Equations:
         return np.linalg.solve(self.mass_matrix(q), rhs)
 
 
+@dataclass(frozen=True)
+class GrowthFamily:
+    """How the other parameters change as the growth parameter P grows.
+
+    ``grow(params, P)`` is the parameter set at P; ``substitution(k, epsilon)``
+    writes the dimensionless groups ``k`` (sympy symbols) in terms of
+    epsilon ~ 1/P, the symbolic form of the same growth that the derivation
+    takes the limit of; ``expected_order`` is the morph's convergence order
+    (error ~ P^-p) that the derivation proves and the studies measure.
+    """
+
+    name: str
+    doc: str
+    expected_order: int
+    grow: Callable
+    substitution: Callable
+
+
+@dataclass(frozen=True)
+class Framing:
+    """What a camera keeps in view of a system, in its reference length.
+
+    ``moving``: (kind, name) of the moving parts, kind ``geom`` or ``body``
+    (their world positions); ``anchors``: fixed world points kept in view when
+    near (the pivot); ``min_half``/``max_half``: the view's least half-height
+    and the largest a fixed camera may take, in reference lengths;
+    ``anchor_half``: the largest with the anchors in view (beyond it they are
+    dropped as far); ``rotary``: the view turns with an arm about the vertical;
+    ``front``: geoms drawn nearer the camera than the rest of the plane (the
+    swinging link and bob, which would pass behind the cart or the first link).
+    """
+
+    moving: tuple
+    anchors: tuple = ()
+    min_half: float = 1.5
+    max_half: float = 6.0
+    anchor_half: float = 20.0
+    rotary: bool = False
+    front: tuple = ()
+
+
 class System:
-    """Base of the seven systems: one subclass per physical system.
+    """Base of every system: one subclass per physical system carries all its facts.
 
     A subclass sets the class attributes below and writes, as static functions
     of (parameters, q, q', backend): ``mass_matrix``, ``coriolis_matrix``,
     ``gravity``, ``input_matrix`` (full form), the same with suffix ``_n``
     (dimensionless form, parameters = the groups of ``groups``) and, if it
-    morphs, with suffix ``_m`` (morphed form).
+    morphs, with suffix ``_m`` (morphed form); ``lagrangian`` (the stated
+    kinematics and energies, for the independent derivation) and ``mjcf`` (the
+    MuJoCo model). Defining the subclass (with a ``name``) in a module of
+    ``morphval.systems`` or in a file given to ``systems.load_file`` is all it
+    takes for every command to know it.
     """
 
     name: str = ""
@@ -261,12 +307,23 @@ class System:
     #: (low, high) of each coordinate and rate for random states
     state_ranges: tuple[tuple[float, float], ...] = ()
     rate_range: float = 3.0
-    #: morphing: target system name, growth parameter, families, expected order
-    target: str | None = None
+    variants: tuple[str, ...] = ("joint",)
+    #: the parameter that is the dimensionless length unit (the target's natural length)
+    reference_length: str = ""
+    #: what the camera keeps in view (``output.camera``)
+    framing: Framing = Framing(moving=())
+    #: morphing: the target System subclass, the growth parameter and its families
+    target: type | None = None
     growth_parameter: str | None = None
-    families: tuple[str, ...] = ()
+    families: tuple[GrowthFamily, ...] = ()
     #: per coordinate, +1 or -1: target dimensionless coordinate = sign * original's
     target_signs: tuple[int, ...] = ()
+    #: the control law ``controllers.make`` builds by default, the full-form state it
+    #: starts from in the benchmarks, and the closed-loop horizon of the growth
+    #: studies in dimensionless time (long enough for the law to settle)
+    default_controller: str | None = None
+    closed_loop_state: tuple[float, ...] = ()
+    closed_loop_horizon: float = 60.0
 
     def __init__(self, params: Params | None = None, **values):
         if params is not None and values:
@@ -284,10 +341,7 @@ class System:
         With ``symbolic=True`` the parameters (or groups) are sympy symbols and
         the backend is sympy; otherwise they are this system's numbers.
         """
-        if form not in FORMS:
-            raise ValueError(f"form must be one of {', '.join(FORMS)}, got {form!r}")
-        if form == "morphed" and self.target is None:
-            raise ValueError(f"{self.name} does not morph; forms: full, dimensionless")
+        self.check_form(form)
         xp = sympy_backend() if symbolic else NUMPY
         if form == "full":
             p = self.Params.symbols() if symbolic else self.params
@@ -304,15 +358,22 @@ class System:
                          getattr(self, "gravity" + sfx),
                          getattr(self, "input_matrix" + sfx))
 
+    def check_form(self, form: str) -> None:
+        if form not in FORMS:
+            raise ValueError(f"form must be one of {', '.join(FORMS)}, got {form!r}")
+        if form == "morphed" and self.target is None:
+            raise ValueError(f"{self.name} does not morph; forms: full, dimensionless")
+
     def form_coordinates(self, form: str) -> tuple[str, ...]:
         """The coordinates of ``form``: the morphed form's are the target's dimensionless ones."""
         if form == "full":
             return self.coordinates
         if form == "morphed":
-            from . import SYSTEMS
-
-            return SYSTEMS[self.target].dimensionless_coordinates
+            return self.target.dimensionless_coordinates
         return self.dimensionless_coordinates
+
+    def form_inputs(self, form: str) -> tuple[str, ...]:
+        return self.inputs if form == "full" else tuple(f"{u}_N" for u in self.inputs)
 
     def dimensionless_groups(self):
         """The numeric groups k1..k9 (and gamma) of this system's parameters."""
@@ -352,6 +413,12 @@ class System:
         """S, q0, s_u and E (see Scaling) as lists, for numbers or symbols."""
         raise NotImplementedError
 
+    @staticmethod
+    def lagrangian(p):
+        """The stated kinematics and energies as a ``lagrange.Lagrangian`` in the
+        sympy parameters ``p``: what the independent derivation starts from."""
+        raise NotImplementedError
+
     def scaling(self) -> Scaling:
         """The numeric map between this system's dimensional and dimensionless states."""
         self.check_dimensionless()
@@ -366,30 +433,71 @@ class System:
         """Numeric groups of the morphed form: the limit for ``family``."""
         raise NotImplementedError
 
-    def grow(self, value: float, family: str | None = None) -> "System":
-        """This system with its growth parameter set to ``value`` under ``family``."""
-        raise NotImplementedError
-
     def target_params(self, family: str | None = None):
         """The target system's parameters in the limit of growth."""
         raise NotImplementedError
 
     def mjcf(self, variant: str = "joint"):
-        """The PyMJCF model of this system (see DESIGN.md, model contract)."""
+        """The PyMJCF model of this system (the model contract of the README)."""
         raise NotImplementedError
 
-    variants: tuple[str, ...] = ("joint",)
-
-    # ---- shared helpers ---------------------------------------------------
-    def family(self, family: str | None) -> str:
+    # ---- morphing, written once ------------------------------------------
+    def growth_family(self, family: str | None = None) -> GrowthFamily:
+        """The growth family ``family`` (default: the first)."""
         if not self.families:
             raise ValueError(f"{self.name} does not morph")
-        family = family or self.families[0]
-        if family not in self.families:
-            raise ValueError(f"family of {self.name} must be one of "
-                             f"{', '.join(self.families)}, got {family!r}")
-        return family
+        if family is None:
+            return self.families[0]
+        for f in self.families:
+            if f.name == family:
+                return f
+        raise ValueError(f"family of {self.name} must be one of "
+                         f"{', '.join(f.name for f in self.families)}, got {family!r}")
 
+    @classmethod
+    def family_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in cls.families)
+
+    def family(self, family: str | None) -> str:
+        """The name of the growth family ``family``, checked (default: the first)."""
+        return self.growth_family(family).name
+
+    def grow(self, value: float, family: str | None = None) -> "System":
+        """This system with its growth parameter set to ``value`` under ``family``."""
+        return type(self)(self.growth_family(family).grow(self.params, value))
+
+    def reference(self) -> float:
+        """The reference length [m]: the unit of the dimensionless lengths."""
+        return float(getattr(self.params, self.reference_length))
+
+    def target_system(self, family: str | None = None) -> "System":
+        """The target at the limit of growth."""
+        return self.target(self.target_params(family))
+
+    def behind(self, form: str, family: str | None = None) -> "System":
+        """The dimensional system whose model and scaling stand behind ``form``:
+        this one for full and dimensionless, the target at the limit for morphed."""
+        return self.target_system(family) if form == "morphed" else self
+
+    def to_target(self, q, qd):
+        """Dimensionless (q, q') of this system (arrays whose last axis is the
+        coordinates) in the target's coordinates: D q with D = diag(target_signs)."""
+        return self._signed(q, self.dimensionless_coordinates), \
+            self._signed(qd, self.dimensionless_coordinates)
+
+    def from_target(self, q, qd):
+        """The target's dimensionless (q, q') in this system's coordinates (D^-1 = D)."""
+        coords = self.target.dimensionless_coordinates
+        return self._signed(q, coords), self._signed(qd, coords)
+
+    def _signed(self, x, coords):
+        x = np.asarray(x, float)
+        if x.shape[-1:] != (len(coords),):
+            raise ValueError(f"a state of {self.name} in these coordinates needs "
+                             f"{len(coords)} coordinates {coords}, got shape {x.shape}")
+        return np.array(self.target_signs, float) * x
+
+    # ---- shared helpers ---------------------------------------------------
     def random_state(self, rng: np.random.Generator):
         """A random (q, q') within ``state_ranges`` and +-``rate_range``."""
         lo, hi = np.array(self.state_ranges, float).T

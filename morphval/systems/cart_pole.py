@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import mjcf_util as mu
-from .base import Params, System, param
+from .base import Framing, Params, System, param
 
 
 @dataclass(frozen=True)
@@ -34,6 +34,25 @@ class CartPole(System):
     dimensionless_coordinates = ("rho", "theta")
     inputs = ("tau_IPC",)
     state_ranges = ((-2.0, 2.0), (-np.pi, np.pi))
+    reference_length = "l"
+    framing = Framing(moving=(("geom", "cart"), ("geom", "bob")), front=("rod", "bob"))
+    default_controller = "controlled_lagrangian"
+    closed_loop_state = (1.0, 0.3)
+
+    @staticmethod
+    def lagrangian(p, B=((1,), (0,))):
+        """Eqs 4.1.1 (T) and 4.1.2 (V): the bob at (x + l sin(theta), l cos(theta));
+        the cart force does virtual work on x alone (``B``)."""
+        import sympy as sp
+
+        from .lagrange import Lagrangian, coordinates, speed2
+
+        q, qd = coordinates("x", "theta")
+        x, theta = q
+        bob = [x + p.l * sp.sin(theta), p.l * sp.cos(theta)]
+        T = (p.m_c * qd[0] ** 2 + p.m_p * speed2(bob, q, qd)) / 2
+        V = p.m_p * p.g * bob[1]
+        return Lagrangian(q, qd, T, V, sp.Matrix(B))
 
     # ---- full form, eqs 4.1.5-4.1.8 --------------------------------------
     @staticmethod

@@ -17,6 +17,13 @@ class CartPoleFA(CartPole):
     title = "fully actuated inverted pendulum cart"
     section = "6.4"
     inputs = ("F", "tau_theta")
+    default_controller = None
+    closed_loop_state = ()
+
+    @staticmethod
+    def lagrangian(p):
+        """The cart-pole's T and V; the pendulum torque does virtual work on theta."""
+        return CartPole.lagrangian(p, B=((1, 0), (0, 1)))
 
     @staticmethod
     def input_matrix(p, xp):

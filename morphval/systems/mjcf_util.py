@@ -9,8 +9,6 @@ geoms add nothing.
 """
 from __future__ import annotations
 
-import mujoco
-from dm_control import mjcf
 
 CCW = (0, -1, 0)  # hinge axis turning counterclockwise in the thesis's X-Y plane
 CW = (0, 1, 0)
@@ -53,7 +51,11 @@ def contact_geom(body, **geom) -> None:
     body.add("geom", condim=3, friction=FRICTION, solref=CONTACT_SOLREF, mass=0, **geom)
 
 
-def new_model(name: str, g: float, *, timestep: float = 1e-3) -> mjcf.RootElement:
+def new_model(name: str, g: float, *, timestep: float = 1e-3):
+    """A PyMJCF root in the thesis's conventions (dm_control is imported here, not
+    with the package: the equations and the control laws need numpy only)."""
+    from dm_control import mjcf
+
     root = mjcf.RootElement(model=name)
     root.compiler.angle = "radian"
     root.option.gravity = (0, 0, -g)
@@ -100,5 +102,8 @@ def motor(root, name: str, joint) -> None:
     root.actuator.add("motor", name=name, joint=joint, gear=(1,), ctrllimited=False)
 
 
-def compile_model(root: mjcf.RootElement) -> mujoco.MjModel:
+def compile_model(root):
+    """The MjModel of a PyMJCF root."""
+    import mujoco
+
     return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())

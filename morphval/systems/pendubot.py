@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import mjcf_util as mu
+from .cart_pole import CartPole
 from .planar_arm import PlanarArm, arm_params
 
 PendubotParams = arm_params(
@@ -32,9 +33,13 @@ class Pendubot(PlanarArm):
     dimensionless_coordinates = ("rho", "q2")
     inputs = ("u",)
     state_ranges = ((-np.pi, np.pi), (-np.pi, np.pi))
-    target = "cart_pole"
+    target = CartPole
     target_signs = (1, -1)
     link_axis = (0, 0, -1)
+    #: the shoulder torque acts on q1 alone
+    actuated = ((1,), (0,))
+    default_controller = "ida_pbc"
+    closed_loop_state = (np.pi - 1.1, 1.1)
 
     # ---- full form, eqs 5.1.13-5.1.16 (M and C in planar_arm) -------------
     @staticmethod

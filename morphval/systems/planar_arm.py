@@ -26,7 +26,7 @@ import types
 from dataclasses import dataclass, make_dataclass
 
 from . import mjcf_util as mu
-from .base import ParameterError, Params, System, param
+from .base import Framing, GrowthFamily, ParameterError, Params, System, param
 from .cart_pole import CartPoleParams
 
 
@@ -62,15 +62,69 @@ def arm_params(cls_name, doc, *, m1, L1, Lc1, I1, m2, L2, Lc2=None, I2=0.0):
     return cls
 
 
+def _tip_substitution(k, epsilon):
+    """k2 = L2/L1 = epsilon, with L1 - Lc1 = delta L2 and I1 = iota m2 L2^2 held:
+    k9 = 1 - delta epsilon, k8 = iota epsilon^2."""
+    import sympy as sp
+
+    delta, iota = sp.symbols("delta iota", positive=True)
+    return {k.k2: epsilon, k.k9: 1 - delta * epsilon, k.k8: iota * epsilon ** 2}
+
+
+def _uniform_rod_substitution(k, epsilon):
+    """k2 = L2/L1 = epsilon with k9 = 1/2 and k8 = k1/12 (a uniform rod)."""
+    import sympy as sp
+
+    return {k.k2: epsilon, k.k9: sp.Rational(1, 2), k.k8: k.k1 / 12}
+
+
+TIP = GrowthFamily(
+    "tip", "L1 grows with L1 - Lc1 and I1 held, so k9 -> 1 and k8 -> 0 (the thesis's assumption)",
+    expected_order=1, grow=lambda p, L1: p.replace(L1=L1, Lc1=L1 - (p.L1 - p.Lc1)),
+    substitution=_tip_substitution)
+UNIFORM_ROD = GrowthFamily(
+    "uniform_rod", "link 1 stays a uniform rod: Lc1 = L1/2, I1 = m1 L1^2/12",
+    expected_order=1, grow=lambda p, L1: p.replace(L1=L1, Lc1=L1 / 2, I1=p.m1 * L1 ** 2 / 12),
+    substitution=_uniform_rod_substitution)
+
+
 class PlanarArm(System):
     """Base of ``pendubot`` and ``two_link``."""
 
     coordinates = ("q1", "q2")
-    families = ("tip", "uniform_rod")
-    expected_order = {"tip": 1, "uniform_rod": 1}
+    families = (TIP, UNIFORM_ROD)
     growth_parameter = "L1"
+    reference_length = "L2"
+    framing = Framing(moving=(("body", "link2"), ("geom", "bob")), anchors=((0.0, 0.0, 0.0),),
+                      front=("link2", "bob"))
     #: shoulder-frame direction of link 1 at q1 = 0 (pendubot: down; two-link: +x)
     link_axis = (0, 0, -1)
+
+    @classmethod
+    def link_direction(cls, angle):
+        """The unit vector (X, Y) of a link at ``angle`` in the thesis's plane (sympy)."""
+        import sympy as sp
+
+        x, _, z = cls.link_axis
+        return [x * sp.cos(angle) - z * sp.sin(angle), z * sp.cos(angle) + x * sp.sin(angle)]
+
+    @classmethod
+    def lagrangian(cls, p):
+        """Eqs 5.1.1-5.1.10 and 6.1.1-6.1.10: link 1's centre Lc1 along its direction
+        at q1, link 2's L1 along it plus Lc2 along the direction at q1 + q2; the
+        input map from the joints the torques act on."""
+        import sympy as sp
+
+        from .lagrange import Lagrangian, coordinates, speed2
+
+        q, qd = coordinates("q1", "q2")
+        e1, e12 = cls.link_direction(q[0]), cls.link_direction(q[0] + q[1])
+        c1 = [p.Lc1 * a for a in e1]
+        c2 = [p.L1 * a + p.Lc2 * b for a, b in zip(e1, e12)]
+        T = (p.I1 * qd[0] ** 2 + p.m1 * speed2(c1, q, qd) + p.m2 * speed2(c2, q, qd)
+             + p.I2 * (qd[0] + qd[1]) ** 2) / 2
+        V = p.m1 * p.g * c1[1] + p.m2 * p.g * c2[1]
+        return Lagrangian(q, qd, T, V, sp.Matrix(cls.actuated))
 
     @staticmethod
     def mass_matrix(p, q, xp):
@@ -118,14 +172,6 @@ class PlanarArm(System):
 
     def morphed_groups(self, family=None):
         return types.SimpleNamespace(k1=self.cart_mass_ratio(family))
-
-    def grow(self, value, family=None):
-        p = self.params
-        if self.family(family) == "tip":
-            new = p.replace(L1=value, Lc1=value - (p.L1 - p.Lc1))
-        else:
-            new = p.replace(L1=value, Lc1=value / 2, I1=p.m1 * value ** 2 / 12)
-        return type(self)(new)
 
     def target_params(self, family=None):
         p = self.params

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import mjcf_util as mu
-from .base import Params, System, param
-from .cart_pole import CartPoleParams
+from .base import Framing, GrowthFamily, Params, System, param
+from .cart_pole import CartPole, CartPoleParams
 
 
 @dataclass(frozen=True)
@@ -48,11 +48,36 @@ class RotaryPendulum(System):
     dimensionless_coordinates = ("rho", "theta")
     inputs = ("tau_RP",)
     state_ranges = ((-np.pi, np.pi), (-np.pi, np.pi))
-    target = "cart_pole"
+    reference_length = "l"
+    framing = Framing(moving=(("body", "pole"), ("geom", "bob")), rotary=True)
+    target = CartPole
     growth_parameter = "R"
-    families = ("fixed",)
+    families = (GrowthFamily(
+        "fixed", "R grows, m_a, m_p and l held", expected_order=2,
+        grow=lambda p, R: p.replace(R=R), substitution=lambda k, epsilon: {k.k2: epsilon}),)
     target_signs = (1, 1)
-    expected_order = {"fixed": 2}
+    default_controller = "controlled_lagrangian"
+    closed_loop_state = (1.0, 1.0)
+    #: the law settles in ~40 s = 270 t/gamma
+    closed_loop_horizon = 300.0
+
+    @staticmethod
+    def lagrangian(p):
+        """Eqs 4.2.1-4.2.2: the arm tip at R (cos phi, sin phi, 0), the bob l from it
+        in the plane normal to the arm, tilted by theta toward increasing phi."""
+        import sympy as sp
+
+        from .lagrange import Lagrangian, coordinates, speed2
+
+        q, qd = coordinates("phi", "theta")
+        phi, theta = q
+        radial = sp.Matrix([sp.cos(phi), sp.sin(phi), 0])
+        tangent = sp.Matrix([-sp.sin(phi), sp.cos(phi), 0])
+        tip = p.R * radial
+        bob = tip + p.l * sp.sin(theta) * tangent + p.l * sp.cos(theta) * sp.Matrix([0, 0, 1])
+        T = (p.m_a * speed2(tip, q, qd) + p.m_p * speed2(bob, q, qd)) / 2
+        V = p.m_p * p.g * bob[2]
+        return Lagrangian(q, qd, T, V, sp.Matrix([[1], [0]]))
 
     # ---- full form, eqs 4.2.5-4.2.8 --------------------------------------
     @staticmethod
@@ -151,10 +176,6 @@ class RotaryPendulum(System):
         self.family(family)
         return types.SimpleNamespace(k1=self.params.m_a / self.params.m_p)
 
-    def grow(self, value, family=None):
-        self.family(family)
-        return RotaryPendulum(self.params.replace(R=value))
-
     def target_params(self, family=None):
         self.family(family)
         p = self.params
@@ -179,7 +200,7 @@ class RotaryPendulum(System):
         mu.visual(arm, name="arm", type="capsule", fromto=(0, 0, 0, p.R, 0, 0),
                   size=(0.01,), rgba=(0.3, 0.5, 0.8, 1))
         pole = arm.add("body", name="pole", pos=(p.R, 0, 0))
-        theta = pole.add("joint", name="theta", type="hinge", axis=(-1, 0, 0))
+        pole.add("joint", name="theta", type="hinge", axis=(-1, 0, 0))
         mu.point_mass(pole, (0, 0, p.l), p.m_p, p.l)
         mu.visual(pole, name="rod", type="capsule", fromto=(0, 0, 0, 0, 0, p.l),
                   size=(0.01 * p.l + 0.002,), rgba=(0.8, 0.8, 0.8, 1))

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import mjcf_util as mu
+from .cart_pole_fa import CartPoleFA
 from .planar_arm import PlanarArm, arm_params
 
 TwoLinkParams = arm_params(
@@ -31,9 +32,15 @@ class TwoLink(PlanarArm):
     dimensionless_coordinates = ("rho", "q2")
     inputs = ("u1", "u2")
     state_ranges = ((-np.pi, np.pi), (-np.pi, np.pi))
-    target = "cart_pole_fa"
+    target = CartPoleFA
     target_signs = (1, 1)
     link_axis = (1, 0, 0)
+    #: a torque at each joint
+    actuated = ((1, 0), (0, 1))
+    default_controller = "robust"
+    closed_loop_state = (1.1, 0.0)
+    #: the morphed law settles in ~70 s = 220 t/gamma
+    closed_loop_horizon = 250.0
 
     # ---- full form, eqs 6.1.13-6.1.16 (M and C in planar_arm) -------------
     @staticmethod

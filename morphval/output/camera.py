@@ -1,0 +1,304 @@
+"""Offscreen views of a system's MuJoCo model, and cameras that frame its motion.
+
+Camera (``SystemView.plan_camera``). A free camera looks at the thesis's
+X-Y plane face on: MuJoCo's x-z plane seen along +y (azimuth 90, elevation 0)
+for the planar systems; for the rotary pendulum, the pendulum's swing plane
+seen from outside the arm's circle, 20 degrees off the arm's line so that the
+arm does not hide behind the pendulum. What is kept in view is a short list of
+world points per system (the system's ``framing``): the moving parts (ball; cart and bob;
+arm tip and bob; elbow and bob) and, where it is near, the fixed pivot.
+Everything is sized by the system's reference length (ball radius R_o,
+pendulum length l, second link L2), never by R or L1: the view's half-height
+is at least ``min_half`` reference lengths and grows to hold the motion. If
+all points over the whole rollout, pivot included, fit in ``anchor_half``
+reference lengths (the whole pendubot at its defaults), or the moving points
+alone fit in ``max_half`` (the pivot is far: the hub of a 1 km arm), the
+camera stays put, so that translation is seen as translation; failing that,
+it follows the moving points frame by frame. The top of the image is kept
+clear for the label. Near and far clipping planes are set from the camera
+distance, because MuJoCo's default (a fraction of the model's extent) would
+clip a 1 m scene inside a 1 km model. For display only (the rendering model
+never steps): capsules thicker than ``LINK_RADIUS`` reference lengths are
+thinned (a 1 km link drawn 2 % of its length thick would swallow the 0.5 m
+link at its end), the floor is lowered below the lowest point reached (a
+hanging pendulum would hide under it), and the swinging link and bob of the
+planar pendulums are drawn a little nearer the camera than the cart or the
+first link, which they would otherwise pass behind.
+
+Speed: software rendering at 320x240 runs ~25 fps with defaults and ~460 fps
+with shadows, reflections and offscreen multisampling are off.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco loads GL: headless rendering
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..sim.plant import reduction  # noqa: E402
+from ..systems import System  # noqa: E402
+from ..systems import mjcf_util as mu  # noqa: E402
+
+
+class RenderUnavailable(RuntimeError):
+    """No OpenGL context could be created (headless machine without EGL/OSMesa)."""
+
+
+#: displayed capsule radius at most this many reference lengths
+LINK_RADIUS = 0.1
+#: rotary pendulum: camera azimuth off the arm's line, degrees; elevation
+ROTARY_AZIMUTH_OFFSET = 20.0
+ROTARY_ELEVATION = -5.0
+#: a fixed azimuth while the arm's angle stays within this of its mean, degrees
+ROTARY_FIXED_SPREAD = 45.0
+#: the view holds the points' box times MARGIN, plus PAD reference lengths
+MARGIN, PAD = 1.25, 0.3
+#: the display floor lies at least this many reference lengths below the lowest point
+FLOOR_GAP = 0.5
+#: ``front`` geoms come this much nearer the camera: metres + reference lengths
+FRONT_SHIFT = (0.06, 0.2)
+
+
+def _basis(azimuth: float, elevation: float):
+    """(forward, right, up) of a MuJoCo free camera (pos = lookat - distance * forward)."""
+    a, e = math.radians(azimuth), math.radians(elevation)
+    f = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+    r = np.cross(f, [0.0, 0.0, 1.0])
+    r /= np.linalg.norm(r)
+    return f, r, np.cross(r, f)
+
+
+@dataclass
+class CameraPlan:
+    """Per-frame free cameras for one view and how they were chosen."""
+
+    cameras: list
+    mode: str          # "fixed" (with or without the anchors) or "follow"
+    half: float        # half-height of the image at the lookat depth, metres
+    distance: float
+    half_ref: float    # half-height of the framed region (below the label), reference lengths
+    anchors: bool
+
+
+class SystemView:
+    """A system's MuJoCo model, placed at thesis states and rendered offscreen."""
+
+    def __init__(self, system: System, variant: str = "joint", width: int = 480,
+                 height: int = 360, behind: bool = False):
+        """``behind``: see the thesis's plane from its back (+y), where its
+        counterclockwise turns clockwise (to match a target whose coordinates
+        are the mirror image; see ``render_side_by_side``)."""
+        if variant not in system.variants:
+            raise ValueError(f"variant of {system.name} must be one of "
+                             f"{', '.join(system.variants)}, got {variant!r}")
+        if not system.framing.moving:
+            raise ValueError(f"system {system.name!r} has no camera framing")
+        self.system, self.variant, self.behind = system, variant, bool(behind)
+        self.width, self.height = int(width), int(height)
+        self.focus = system.framing
+        self.scale = system.reference()
+        self.n = len(system.coordinates)
+        m = self.model = mu.compile_model(system.mjcf(variant))
+        m.vis.quality.shadowsize = 0
+        m.vis.quality.offsamples = 0
+        m.vis.global_.offwidth = max(m.vis.global_.offwidth, self.width)
+        m.vis.global_.offheight = max(m.vis.global_.offheight, self.height)
+        for g in range(m.ngeom):  # display only: this model never steps
+            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                m.geom_size[g][0] = min(m.geom_size[g][0], LINK_RADIUS * self.scale)
+        for name in self.focus.front:  # planar hinges turn about y: body y is world y
+            shift = FRONT_SHIFT[0] + FRONT_SHIFT[1] * self.scale
+            m.geom(name).pos[1] += shift if self.behind else -shift
+        self._floor_z = {g: float(m.geom_pos[g][2]) for g in range(m.ngeom)}
+        self.data = mujoco.MjData(m)
+        self.J = reduction(m, self.n) if variant == "joint" else None
+        self._renderer = None
+
+    # ---- state -----------------------------------------------------------
+    def set_state(self, q, qd=None) -> None:
+        """Place the model at the dimensional thesis state (q, qd)."""
+        q = np.asarray(q, float)
+        qd = np.zeros(self.n) if qd is None else np.asarray(qd, float)
+        if self.J is not None:
+            self.data.qpos[:], self.data.qvel[:] = self.J @ q, self.J @ qd
+        else:
+            self.system.contact_set_state(self.model, self.data, q, qd)
+        mujoco.mj_forward(self.model, self.data)
+
+    def moving_points(self) -> np.ndarray:
+        pts = []
+        for kind, name in self.focus.moving:
+            pts.append((self.data.geom(name) if kind == "geom" else self.data.body(name)).xpos)
+        return np.array(pts, float)
+
+    def anchor_points(self) -> np.ndarray:
+        return np.array(self.focus.anchors, float).reshape(-1, 3)
+
+    # ---- camera ----------------------------------------------------------
+    def _angles(self, P):
+        """Per-frame (azimuth, elevation) and whether the azimuth is fixed."""
+        k = len(P)
+        if not self.focus.rotary:
+            return np.full(k, 270.0 if self.behind else 90.0), 0.0, True
+        tip = P[:, 0, :2]
+        psi = np.degrees(np.arctan2(tip[:, 1], tip[:, 0]))
+        mean = math.degrees(math.atan2(np.mean(np.sin(np.radians(psi))),
+                                       np.mean(np.cos(np.radians(psi)))))
+        spread = np.max(np.abs((psi - mean + 180.0) % 360.0 - 180.0))
+        fixed = spread <= ROTARY_FIXED_SPREAD
+        az = np.full(k, mean) if fixed else psi
+        az = az + 180.0 + ROTARY_AZIMUTH_OFFSET + (180.0 if self.behind else 0.0)
+        return az, ROTARY_ELEVATION, fixed
+
+    def screen_shift(self, q_a, q_b) -> float:
+        """How far right on screen the first moving point goes from state q_a to q_b (m)."""
+        P = []
+        for q in (q_a, q_b):
+            self.set_state(q)
+            P.append(self.moving_points())
+        P = np.array(P)
+        az, el, _ = self._angles(P)
+        _, r, _ = _basis(az[0], el)
+        return float((P[1, 0] - P[0, 0]) @ r)
+
+    def plan_camera(self, qs, qds=None, at_least: float | None = None,
+                    top_reserve: float = 0.0) -> CameraPlan:
+        """Free cameras framing the states ``qs`` (one per frame; see the module docstring).
+
+        ``at_least``: a least half-height in reference lengths (to match two
+        views); ``top_reserve``: the fraction of the image height at the top
+        kept clear of the framed points (for the label). Also lowers the
+        display model's floor below the lowest point reached, so that a
+        hanging pendulum is not hidden under it.
+        """
+        qs = np.atleast_2d(np.asarray(qs, float))
+        qds = np.zeros_like(qs) if qds is None else np.atleast_2d(np.asarray(qds, float))
+        P = []
+        for q, qd in zip(qs, qds):
+            self.set_state(q, qd)
+            P.append(self.moving_points())
+        P = np.array(P)  # frames x points x 3
+        A = self.anchor_points()
+        az, el, fixed_az = self._angles(P)
+        aspect = self.width / self.height
+        lo_half = self.scale * max(self.focus.min_half, at_least or 0.0)
+        hi_half = self.scale * max(self.focus.max_half, at_least or 0.0)
+        anchor_half = self.scale * max(self.focus.anchor_half, at_least or 0.0)
+        pad = PAD * self.scale
+        tr = min(max(top_reserve, 0.0), 0.4)
+
+        def needed(uv):  # half-height holding 2-D points uv (..., 2)
+            uv = uv.reshape(-1, 2)
+            span = uv.max(axis=0) - uv.min(axis=0)
+            return max(span[1] / 2, span[0] / 2 / aspect) * MARGIN + pad
+
+        def lookat(uv, f, r, u, depth, half):
+            c = (uv.reshape(-1, 2).max(axis=0) + uv.reshape(-1, 2).min(axis=0)) / 2
+            return c[0] * r + (c[1] + half * tr / (1 - tr)) * u + depth * f
+
+        mode, half, with_anchors, centres = "follow", None, False, None
+        if fixed_az:
+            f, r, u = _basis(az[0], el)
+            B = np.stack([r, u])
+            uv_moving = P @ B.T
+            depth = float(np.mean(P @ f))
+            for use_anchors in ((True, False) if len(A) else (False,)):
+                uv = np.concatenate([uv_moving.reshape(-1, 2), A @ B.T]) if use_anchors \
+                    else uv_moving.reshape(-1, 2)
+                h = needed(uv)
+                if h <= (anchor_half if use_anchors else hi_half):
+                    mode, half, with_anchors = "fixed", max(h, lo_half), use_anchors
+                    centres = [lookat(uv, f, r, u, depth, half)] * len(P)
+                    break
+        if mode == "follow":
+            bases = [_basis(a, el) for a in az]
+            half = max([lo_half] + [needed(P[i] @ np.stack(b[1:]).T)
+                                    for i, b in enumerate(bases)])
+            centres = [lookat(P[i] @ np.stack([r, u]).T, f, r, u, float(np.mean(P[i] @ f)), half)
+                       for i, (f, r, u) in enumerate(bases)]
+        full_half = half / (1 - tr)
+        distance = full_half / math.tan(math.radians(self.model.vis.global_.fovy) / 2)
+        cams = [self._camera(centres[i], distance, az[i], el) for i in range(len(P))]
+        # clip planes from the camera, not from the (possibly 1 km) model extent
+        extent = self.model.stat.extent
+        self.model.vis.map.znear = distance / 100.0 / extent
+        self.model.vis.map.zfar = distance * 1000.0 / extent
+        floor = float(P[..., 2].min()) - FLOOR_GAP * self.scale
+        for g in range(self.model.ngeom):
+            if self.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+                self.model.geom_pos[g][2] = min(self._floor_z[g], floor)
+        return CameraPlan(cams, mode, float(full_half), float(distance),
+                          float(half / self.scale), bool(with_anchors))
+
+    @staticmethod
+    def _camera(lookat, distance, azimuth, elevation) -> mujoco.MjvCamera:
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        cam.lookat[:] = lookat
+        cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
+        return cam
+
+    def project(self, point, cam: mujoco.MjvCamera):
+        """(column, row, depth) of world ``point`` in this view's image through ``cam``
+        (column and row as array indices, depth along the view in metres)."""
+        f, r, u = _basis(cam.azimuth, cam.elevation)
+        rel = np.asarray(point, float) - (np.array(cam.lookat) - cam.distance * f)
+        depth = float(rel @ f)
+        t = math.tan(math.radians(self.model.vis.global_.fovy) / 2)
+        # pixel indices: pixel (0, 0) covers [0, 1) x [0, 1), so its centre is 0.5
+        x = self.width / 2 + (rel @ r) / (depth * t) * self.height / 2 - 0.5
+        y = self.height / 2 - (rel @ u) / (depth * t) * self.height / 2 - 0.5
+        return float(x), float(y), depth
+
+    # ---- rendering ---------------------------------------------------------
+    @property
+    def renderer(self) -> mujoco.Renderer:
+        if self._renderer is None:
+            self._renderer = make_renderer(self.model, self.height, self.width)
+            self._option = mujoco.MjvOption()
+        return self._renderer
+
+    def render(self, cam: mujoco.MjvCamera) -> np.ndarray:
+        """The current state through ``cam``: height x width x 3 uint8."""
+        renderer = self.renderer
+        renderer.update_scene(self.data, camera=cam, scene_option=self._option)
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        return renderer.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def make_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
+    """``mujoco.Renderer``, or RenderUnavailable saying why no GL context exists."""
+    try:
+        return mujoco.Renderer(model, height, width)
+    except Exception as exc:  # EGL/OSMesa/GLFW failures come as many types
+        backend = os.environ.get("MUJOCO_GL", "(unset)")
+        raise RenderUnavailable(
+            f"cannot create an OpenGL context for rendering (MUJOCO_GL={backend}): "
+            f"{type(exc).__name__}: {exc}. Headless machines need MUJOCO_GL=egl "
+            "(libegl1) or osmesa (libosmesa6), set before mujoco is imported.") from exc
+
+
+def gl_available() -> bool:
+    """Whether an offscreen GL context can be made here (for tests to skip on)."""
+    try:
+        model = mujoco.MjModel.from_xml_string("<mujoco/>")
+        make_renderer(model, 16, 16).close()
+    except RenderUnavailable:
+        return False
+    return True
