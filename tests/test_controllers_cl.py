@@ -1,42 +1,12 @@
 """The controlled-Lagrangian laws (sections 4.1.3-4.1.4, 4.2.3-4.2.4, 4.3.1):
-each dimensionless law is the full one rescaled, the morphed law is the limit."""
+the exact and predicted u1, the morphed law as the limit (the rescaling of every
+law is tested once for all in test_controllers)."""
 import numpy as np
 import pytest
 
 from controllers.base import ControllerSingularity
 from controllers.controlled_lagrangian import ROTARY_GAINS, CartPoleCL, CLGains, RotaryPendulumCL
 from morphval import systems as S
-
-#: Full and dimensionless laws are the same expression in other units; their
-#: relative difference is rounding, measured below 2e-14 at 100 random states.
-RESCALE = 1e-11
-
-
-def rescaled_difference(system, make, rng, n=100):
-    sc = system.scaling()
-    full, dimless = make(system, "full"), make(system, "dimensionless")
-    worst = 0.0
-    for _ in range(n):
-        q, qd = rng.uniform(-1.2, 1.2, 2), rng.uniform(-2, 2, 2)
-        u = full(0.0, q, qd)
-        un = dimless(0.0, *sc.state(q, qd))
-        worst = max(worst, float(np.max(np.abs(sc.input(u) - un)) / max(np.max(np.abs(un)), 1e-12)))
-    return worst
-
-
-@pytest.mark.parametrize("params", [{}, {"m_c": 1.3, "l": 0.5}, {"m_p": 0.05, "g": 3.7}])
-def test_cart_pole_dimensionless_law_is_the_full_law_rescaled(params, rng):
-    system = S.get("cart_pole", **params)
-    assert rescaled_difference(system, lambda s, f: CartPoleCL(s, f), rng) < RESCALE
-
-
-@pytest.mark.parametrize("mode", ["exact", "predictor"])
-@pytest.mark.parametrize("params", [{}, {"R": 3.0, "m_a": 1.0}, {"l": 0.4, "m_p": 0.3}])
-def test_rotary_dimensionless_law_is_the_full_law_rescaled(params, mode, rng):
-    system = S.get("rotary_pendulum", **params)
-    make = lambda s, f: RotaryPendulumCL(s, f, ROTARY_GAINS, mode)  # noqa: E731
-    assert rescaled_difference(system, make, rng) < RESCALE
-
 
 def test_exact_u1_solves_the_arm_acceleration_it_causes(rng):
     """tau = u1(phi''(tau)) + u2 with phi'' from the equations under tau itself (eq 4.2.14)."""

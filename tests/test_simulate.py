@@ -15,7 +15,7 @@ from conftest import SYSTEM_NAMES
 #: Measured worst 1.3e-8 rad (pendubot); halving dt divides the error of the
 #: unconstrained systems by 16-60 (RK4's fourth order: the bound is C dt^4 with
 #: C ~ 1e4 from the dt = 2e-3 run), while the rolling systems sit at a floor of
-#: 6e-9 / 1e-8 set by the soft spin constraint (solref 0.002 s, STACK.md).
+#: 6e-9 / 1e-8 set by the soft spin constraint (solref 0.002 s, mjcf_util.EQUALITY_SOLREF).
 #: The issue's aim, 1e-6, is eighty times the worst measurement.
 MUJOCO_VS_ODE = 1e-6
 

@@ -1,7 +1,7 @@
 """MuJoCo as the third source of truth: a system's M, bias and input map read off
 its compiled model, reduced to the thesis's coordinates.
 
-The model contract (DESIGN.md) makes the first n joints the thesis's
+The model contract (docs/contracts.md) makes the first n joints the thesis's
 coordinates; any further joint is tied to one of them by a linear
 ``<equality><joint>`` constraint, joint1 = c * joint2. So the full MuJoCo
 velocity is qvel = J q' with a constant J (n_v x n), and Lagrange's equations
@@ -9,7 +9,8 @@ of the constrained system are
 
     (J^T M_mj J) q'' + J^T qfrc_bias = J^T qfrc_actuator,
 
-evaluated at the consistent state qpos = J q, qvel = J q' (STACK.md). This is
+evaluated at the consistent state qpos = J q, qvel = J q' (joint equalities are soft
+constraints, so only a consistent state reads the reduced model). This is
 exactly the reduced-coordinate model the thesis writes, computed by MuJoCo
 from nothing but the generated geometry, masses and inertias.
 """

@@ -1,6 +1,6 @@
 """Small PyMJCF helpers the per-system generators share.
 
-Conventions (DESIGN.md, model contract): the thesis's plane is MuJoCo's x-z
+Conventions (the model contract, docs/contracts.md): the thesis's plane is MuJoCo's x-z
 plane with z up, so the thesis's out-of-plane unit vector k is MuJoCo's -y: a
 hinge with axis (0, -1, 0) turns counterclockwise in the thesis's figures.
 Geoms are visual only in the ``joint`` variant (contype = conaffinity = 0);
@@ -21,7 +21,7 @@ CW = (0, 1, 0)
 POINT_INERTIA_REL = 1e-12
 POINT_INERTIA_MIN = 1e-14
 
-#: Joint-equality constraints are soft (STACK.md): solref 0.002 s and solimp
+#: Joint-equality constraints are soft springs (measured here): solref 0.002 s and solimp
 #: 0.9999 make the rolling constraint ~1e-8 accurate with RK4 at dt = 1e-3.
 EQUALITY_SOLREF = (0.002, 1.0)
 EQUALITY_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2)

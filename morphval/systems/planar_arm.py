@@ -12,7 +12,7 @@ I1 is centroidal: the equations add Lc1^2 m1 to it (the thesis's
 Nomenclature calls it the inertia "about fixed axis of rotation", which the
 equations and the Appendix E value I1 = m1 L1^2/12 contradict).
 
-Growth families of L1 -> infinity (DESIGN.md): ``tip`` holds L1 - Lc1 and I1,
+Growth families of L1 -> infinity (``TIP``, ``UNIFORM_ROD``): ``tip`` holds L1 - Lc1 and I1,
 so k9 = Lc1/L1 -> 1 and k8 = I1/(m2 L1^2) -> 0 as the thesis assumes, and the
 target's mass ratio is k1; ``uniform_rod`` keeps link 1 a uniform rod, Lc1 =
 L1/2 and I1 = m1 L1^2/12, so k9 = 1/2, k8 = k1/12 and the target's mass ratio

@@ -39,8 +39,10 @@ class TwoLink(PlanarArm):
     actuated = ((1, 0), (0, 1))
     default_controller = "robust"
     closed_loop_state = (1.1, 0.0)
-    #: the morphed law settles in ~70 s = 220 t/gamma
-    closed_loop_horizon = 250.0
+    #: the morphed law is slow (the thesis: ~70 s = 220 t/gamma to settle loosely); within
+    #: the 2 % band of ``studies.verdict`` the arm at L1 = 1e4 m needs ~330: measured tail
+    #: errors over the last fifth are 0.027 at 250, 0.0029 at 400 (a seven-fold margin)
+    closed_loop_horizon = 400.0
 
     # ---- full form, eqs 6.1.13-6.1.16 (M and C in planar_arm) -------------
     @staticmethod
