@@ -100,3 +100,20 @@ def test_render_writes_an_mp4(capsys, tmp_path):
     assert code == 0, err
     frames = iio.imread(str(path))
     assert frames.shape[0] == 16 and frames.shape[1:] == (360, 480, 3)
+
+
+def test_simulate_json_names_the_law_that_ran(capsys):
+    code, out, _ = run(capsys, "simulate", "rotary_pendulum", "--controller",
+                       "controlled_lagrangian_predictor", "--ic", "theta=0.2",
+                       "--duration", "0.05", "--json")
+    assert code == 0 and json.loads(out)["controller"] == "controlled_lagrangian_predictor"
+
+
+def test_crosscheck_of_a_system_that_does_not_morph_checks_no_morph(capsys):
+    code, out, _ = run(capsys, "crosscheck", "cart_pole", "--states", "5", "--json")
+    assert code == 0 and json.loads(out)["morphs"] == []
+
+
+def test_unknown_system_suggests_the_closest(capsys):
+    code, _, err = run(capsys, "simulate", "cartpole")
+    assert code == 2 and "did you mean 'cart_pole'" in err and "Traceback" not in err
