@@ -1,0 +1,2 @@
+"""Closed-loop work: the thesis's scenarios with verdicts, growth studies and
+controller morphing."""

@@ -1,0 +1,56 @@
+"""A morphing system at one growth value beside its target, from the same state.
+
+Both the growth studies and the side-by-side video run the original (grown to
+P under a family) and its target (at the limit) from one dimensionless state
+given in the target's coordinates, open loop or each under its own form of
+one control law. With the law's dimensionless gains held at the base
+system's as P grows (the thesis's morphing keeps the dimensionless law's
+constants; holding the dimensional gains instead would send e.g. the
+two-link's K_1n ~ 1/L1^2 to 0), the original runs the dimensionless law at P
+and the target the morphed law.
+"""
+from __future__ import annotations
+
+import math
+
+import controllers
+
+from ..sim.simulate import simulate
+from ..sim.trajectory import Trajectory
+from ..systems import System
+
+
+def held_laws(name: str | None, base: System, original: System, family: str | None):
+    """(the original's dimensionless law at P, the morphed law on the target), with the
+    dimensionless gains of ``base``; ``name`` None is the base's default law."""
+    held = controllers.make(name, base, "dimensionless").gains
+    return (controllers.make(name, original, "dimensionless", held),
+            controllers.make(name, base, "morphed", held, family=family))
+
+
+def run_original(original: System, q0, qd0, duration: float, law=None) -> Trajectory:
+    """The grown original in its dimensionless form from the target-coordinate state."""
+    q, qd = original.from_target(q0, qd0)
+    return simulate(original, form="dimensionless", q0=q, qd0=qd, duration=duration,
+                    controller=law)
+
+
+def run_target(base: System, family: str, q0, qd0, duration: float, law=None) -> Trajectory:
+    """The target at the limit (the base's morphed form) from the same state."""
+    return simulate(base, form="morphed", family=family, q0=q0, qd0=qd0, duration=duration,
+                    controller=law)
+
+
+def run_pair(base: System, value: float | None, family: str | None, q0, qd0, duration: float,
+             controller: str | None = None, closed_loop: bool = False):
+    """(original at ``value``, target) rollouts; closed loop under the law ``controller``
+    (None: the default law) when ``closed_loop``. ``value`` None: the base as it is."""
+    family = base.family(family)
+    if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value)
+                                  and value > 0):
+        raise ValueError(f"value of {base.growth_parameter} must be positive and finite, "
+                         f"got {value!r}")
+    original = base if value is None else base.grow(float(value), family)
+    laws = held_laws(controller, base, original, family) if closed_loop else (None, None)
+    return (run_original(original, q0, qd0, duration, laws[0]),
+            run_target(base, family, q0, qd0, duration, laws[1]))
