@@ -36,9 +36,14 @@ def test_mujoco_matches_the_analytic_ode(name, rng):
     for q0, qd0 in initial_states(system, rng):
         ode = simulate(system, engine="analytic", q0=q0, qd0=qd0, duration=2.0, sample=1e-3)
         mj = simulate(system, engine="mujoco", q0=q0, qd0=qd0, duration=2.0)
-        assert ode.status == mj.status == "ok"
-        np.testing.assert_allclose(mj.t, ode.t, atol=1e-9)
-        assert np.max(np.abs(mj.q - ode.q)) < MUJOCO_VS_ODE
+        # both engines integrate one model, so they leave its validity (the unforced
+        # beam and arc fall until the ball slips or rolls off) at the same sample
+        assert ode.status == mj.status in ("ok", "invalid")
+        assert ode.monitors == pytest.approx({k: mj.monitors[k] for k in ode.monitors}, abs=1.5e-3)
+        k = min(len(ode.t), len(mj.t))
+        assert k > 200  # at least 0.2 s compared
+        np.testing.assert_allclose(mj.t[:k], ode.t[:k], atol=1e-9)
+        assert np.max(np.abs(mj.q[:k] - ode.q[:k])) < MUJOCO_VS_ODE
 
 
 @pytest.mark.parametrize("name", ["cart_pole", "pendubot", "two_link"])

@@ -106,7 +106,9 @@ def _arc_models(p):
 
 
 def drift_table(duration: float = 1.0) -> list[dict]:
-    """Each model's largest coordinate error against MuJoCo's rolling ball."""
+    """Each model's largest coordinate error against MuJoCo's rolling ball, compared
+    only while the ball really rolls: the contact run stops where its monitors find
+    the ball slipping or leaving the track (``compared_until``, with the cause)."""
     rows = []
     beam = SYSTEMS["ball_beam"]().params
     beam = beam.replace(H=-beam.R_o, l_beam=0.0)
@@ -120,6 +122,8 @@ def drift_table(duration: float = 1.0) -> list[dict]:
             q = _integrate(M, h, np.array(q0), np.array(qd0), ref.t)
             err = np.abs(q - ref.q)
             rows.append({"system": name, "model": label, "duration": duration,
+                         "compared_until": float(ref.t[-1]), "reference_status": ref.status,
+                         "reference_cause": ref.cause,
                          "max_error": [float(e) for e in err.max(axis=0)],
                          "final_error": [float(e) for e in err[-1]],
                          "coordinates": list(SYSTEMS[name].coordinates)})
@@ -127,8 +131,13 @@ def drift_table(duration: float = 1.0) -> list[dict]:
 
 
 def table(rows: list[dict]) -> str:
-    lines = [f"{'system':<11}{'model':<18}{'max error over 1 s (per coordinate)':<40}"]
+    """The drift table as text, with how long the ball really rolled."""
+    lines = [f"{'system':<11}{'model':<18}{'compared over [s]':>18}  max error (per coordinate)"]
     for r in rows:
         errs = ", ".join(f"{c} {e:.1e}" for c, e in zip(r["coordinates"], r["max_error"]))
-        lines.append(f"{r['system']:<11}{r['model']:<18}{errs}")
+        lines.append(f"{r['system']:<11}{r['model']:<18}{r['compared_until']:>18.3f}  {errs}")
+    for system in dict.fromkeys(r["system"] for r in rows):
+        r = next(r for r in rows if r["system"] == system)
+        if r["reference_status"] != "ok":
+            lines.append(f"  {system}: compared only while the ball rolls: {r['reference_cause']}")
     return "\n".join(lines)

@@ -16,7 +16,7 @@ def _point_velocity(model, data, body: int, point) -> np.ndarray:
     vel = np.zeros(6)
     mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
     omega, v_origin = vel[:3], vel[3:]
-    return v_origin + np.cross(omega, point - data.xpos[body])
+    return v_origin + np.cross(omega, point - data.xipos[body])
 
 
 def slip_speed(model, data) -> float:

@@ -20,10 +20,13 @@ Engines:
               limit parameters) and reports the state mapped through the
               dimensionless scaling.
 
-Divergence stops a run and is reported, never raised: a non-finite state,
-MuJoCo's bad-qacc/qpos/qvel warnings (autoreset is disabled in every model),
-a controller denominator through zero (``ControllerSingularity``), or a state
-beyond ``state_limit``. The trajectory keeps everything up to that time.
+A run ends ``ok``, ``diverged`` or ``invalid``, and it is reported, never raised:
+it *diverges* at a non-finite state or input, MuJoCo's bad-qacc/qpos/qvel/ctrl
+warnings (autoreset is disabled in every model), a control law's denominator
+through zero or changing sign, or a state beyond ``state_limit``; it is
+*invalid* when a modelling assumption stops holding (``sim.monitors``). The
+trajectory keeps everything up to that time, with the time and the cause, and
+``monitors`` holds each monitor's first failure time (or None).
 """
 from __future__ import annotations
 
@@ -35,13 +38,20 @@ from scipy.integrate import DOP853
 
 from controllers.base import ControllerSingularity
 
+from .. import errors as E
+from ..systems import FORMS, System
 from ..systems import mjcf_util as mu
+from .monitors import Monitors, Stop
 from .plant import reduction
-from ..systems import System
 from .trajectory import Trajectory
 
 ODE_RTOL, ODE_ATOL = 1e-11, 1e-12
 STATE_LIMIT = 1e6
+#: the most steps (or output samples) one rollout may take: 1e7 is ~3 h of RK4 at
+#: 1e-3 s of model time in ~2 min of wall time; beyond it is an input error
+MAX_STEPS = 10_000_000
+ENGINES = ("mujoco", "analytic")
+INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                 mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
 
@@ -72,18 +82,6 @@ def _control(controller, t, q, qd, m):
     return u
 
 
-def _initial(system: System, form: str, q0, qd0):
-    coords = system.form_coordinates(form)
-    n = len(coords)
-    q0 = np.zeros(n) if q0 is None else np.asarray(q0, float)
-    qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, float)
-    if q0.shape != (n,) or qd0.shape != (n,):
-        raise ValueError(f"initial state of {system.name} needs {n} coordinates {coords}")
-    if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(qd0))):
-        raise ValueError("initial state must be finite")
-    return coords, q0, qd0
-
-
 def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
              variant: str = "joint", controller=None, q0=None, qd0=None,
              duration: float = 5.0, timestep: float | None = None, integrator: str = "RK4",
@@ -99,27 +97,52 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
     true physics where it differs from the nominal ``system`` that defines the
     coordinates and that the controller knows (the two-link arm's unknown
     load): it is then integrated in dimensional form and mapped through the
-    nominal scaling.
+    nominal scaling. Every argument is checked (``errors.InputError``).
     """
-    if not (duration > 0 and math.isfinite(duration)):
-        raise ValueError(f"duration must be positive and finite, got {duration}")
-    _, q0, qd0 = _initial(system, form, q0, qd0)
+    if not isinstance(system, System):
+        raise E.InputError("system", f"must be a System, got {type(system).__name__}")
+    E.choice("form", form, FORMS)
+    system.check_form(form)
+    E.choice("engine", engine, ENGINES)
+    E.choice("variant", variant, system.behind(form, family).variants)
+    if controller is not None and not callable(controller):
+        raise E.InputError("controller", f"must be callable as u(t, q, qd), got {controller!r}")
+    if plant is not None and type(plant) is not type(system):
+        raise E.InputError("plant", f"must be a {type(system).__name__} like the system, "
+                           f"got {type(plant).__name__}")
+    state_limit = E.real("state_limit", state_limit, lo=0, lo_open=True)
+    coords = system.form_coordinates(form)
+    q0 = np.zeros(len(coords)) if q0 is None else E.vector("q0", q0, len(coords), limit=state_limit)
+    qd0 = (np.zeros(len(coords)) if qd0 is None
+           else E.vector("qd0", qd0, len(coords), limit=state_limit))
+    duration = E.real("duration", duration, lo=0, lo_open=True)
     if engine == "analytic":
         if variant != "joint":
-            raise ValueError("the analytic engine has no contact variant")
-        run = _run_ode(_ode_field(system, form, family, plant), len(system.inputs), controller,
-                       q0, qd0, duration, sample, rtol, atol, state_limit)
+            raise E.InputError("variant", "the analytic engine has only the joint variant")
+        rtol = E.real("rtol", rtol, lo=1e-14, hi=1e-2)
+        atol = E.real("atol", atol, lo=1e-300, hi=1.0)
+        sample = E.real("sample", sample or min(duration / 100, 1e-2), lo=0, lo_open=True)
+        _check_steps(duration / sample, "duration / sample")
+        run = _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
+                       rtol, atol, state_limit)
         settings = {"method": "DOP853", "rtol": rtol, "atol": atol}
-    elif engine == "mujoco":
+    else:
+        E.choice("integrator", integrator, INTEGRATORS)
+        if timestep is not None:
+            timestep = E.real("timestep", timestep, lo=1e-7, hi=0.1)
         run = _run_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
                           integrator, family, state_limit, plant)
         settings = run.pop("settings")
-    else:
-        raise ValueError(f"engine must be mujoco or analytic, got {engine!r}")
     return Trajectory(system, form, engine, variant,
                       getattr(controller, "name", None) if controller else None,
                       family=system.family(family) if form == "morphed" else None,
                       settings=settings, **run)
+
+
+def _check_steps(steps: float, what: str) -> None:
+    if steps > MAX_STEPS:
+        raise E.InputError("duration", f"{what} = {steps:.3g} steps exceeds the limit of "
+                           f"{MAX_STEPS:g} per rollout")
 
 
 # --------------------------------------------------------------------------
@@ -131,9 +154,9 @@ def _model_systems(system, form, family, plant):
 def _ode_field(system, form, family, plant):
     """q'' = f(q, q', u) in the form's coordinates."""
     if plant is None:
-        return system.equations(form, family=family).accelerations
+        return system.equations(form, family=family).accelerations_of
     nominal, true = _model_systems(system, form, family, plant)
-    full = true.equations("full").accelerations
+    full = true.equations("full").accelerations_of
     if form == "full":
         return full
     sc = nominal.scaling()
@@ -144,9 +167,21 @@ def _ode_field(system, form, family, plant):
     return accelerations
 
 
-def _run_ode(field, m, controller, q0, qd0, duration, sample, rtol, atol, limit):
-    n = len(q0)
-    sample = sample or min(duration / 100, 1e-2)
+def _dimensional(nominal: System, form: str):
+    """(q, qd, u) of the form -> dimensional, through the nominal scaling."""
+    if form == "full":
+        return lambda q, qd, u: (q, qd, u)
+    sc = nominal.scaling()
+    return lambda q, qd, u: (*sc.state_back(q, qd), sc.input_back(u))
+
+
+def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample, rtol, atol,
+             limit):
+    field = _ode_field(system, form, family, plant)
+    nominal, true = _model_systems(system, form, family, plant)
+    to_dimensional = _dimensional(nominal, form)
+    monitors = Monitors(true, "analytic", "joint", controller)
+    n, m = len(q0), len(system.inputs)
     times = np.arange(0.0, duration + sample / 2, sample)
 
     def inputs(t, q, qd):
@@ -162,10 +197,19 @@ def _run_ode(field, m, controller, q0, qd0, duration, sample, rtol, atol, limit)
             failed_at.append(float(t))
             raise
 
-    ts, ys, us = [0.0], [np.concatenate([q0, qd0])], []
+    def keep(t, y):
+        """Check the sample at t, then record it."""
+        q, qd = y[:n], y[n:]
+        _check_state(t, q, qd, limit)
+        monitors.check_law(t, q, qd)
+        u = inputs(t, q, qd)
+        monitors.check(t, *to_dimensional(q, qd, u))
+        ts.append(t), ys.append(y), us.append(u)
+
+    ts, ys, us = [], [], []
     status, at, cause = "ok", None, None
     try:
-        us.append(inputs(0.0, q0, qd0))
+        keep(0.0, np.concatenate([q0, qd0]))
         solver = DOP853(rhs, 0.0, ys[0], duration, rtol=rtol, atol=atol, max_step=sample)
         k = 1
         while solver.status == "running":
@@ -174,18 +218,17 @@ def _run_ode(field, m, controller, q0, qd0, duration, sample, rtol, atol, limit)
                 raise Diverged(f"integrator failed: {message}")
             dense = solver.dense_output()
             while k < len(times) and times[k] <= solver.t + 1e-12:
-                y = dense(times[k])
-                _check_state(times[k], y[:n], y[n:], limit)
-                ts.append(times[k]), ys.append(y), us.append(inputs(times[k], y[:n], y[n:]))
+                keep(float(times[k]), dense(times[k]))
                 k += 1
             _check_state(solver.t, solver.y[:n], solver.y[n:], limit)
+    except Stop as stop:
+        status, at, cause = stop.status, monitors.first[stop.monitor], stop.cause
     except (Diverged, ControllerSingularity, np.linalg.LinAlgError) as exc:
         # the time of the failing evaluation: within one sample after the last kept one
-        status, at, cause = "diverged", (failed_at[0] if failed_at else float(ts[-1])), str(exc)
-        ys, ts = ys[:len(us)], ts[:len(us)]
-    y = np.array(ys)
+        status, at, cause = "diverged", (failed_at[0] if failed_at else float(ts[-1] if ts else 0)), str(exc)
+    y = np.array(ys).reshape(len(ys), 2 * n)
     return dict(t=np.array(ts), q=y[:, :n], qd=y[:, n:], u=np.array(us).reshape(len(ts), m),
-                status=status, diverged_at=at, cause=cause)
+                status=status, diverged_at=at, cause=cause, monitors=monitors.first)
 
 
 # --------------------------------------------------------------------------
@@ -194,9 +237,6 @@ class _MujocoRun:
 
     def __init__(self, system, form, variant, timestep, integrator, family, plant):
         nominal, self.plant_system = _model_systems(system, form, family, plant)
-        if variant not in self.plant_system.variants:
-            raise ValueError(f"variant of {self.plant_system.name} must be one of "
-                             f"{', '.join(self.plant_system.variants)}, got {variant!r}")
         root = self.plant_system.mjcf(variant)
         if timestep is not None:
             root.option.timestep = timestep
@@ -217,52 +257,62 @@ class _MujocoRun:
             self.plant_system.contact_set_state(self.model, self.data, q, qd)
         mujoco.mj_forward(self.model, self.data)
 
-    def state(self):
-        """The form's (q, qd) now."""
+    def dimensional_state(self):
+        """The thesis's dimensional (q, qd) now."""
         if self.variant == "joint":
-            q, qd = self.data.qpos[:self.n].copy(), self.data.qvel[:self.n].copy()
-        else:
-            q, qd = self.plant_system.contact_state(self.model, self.data)
+            return self.data.qpos[:self.n].copy(), self.data.qvel[:self.n].copy()
+        return self.plant_system.contact_state(self.model, self.data)
+
+    def to_form(self, q, qd):
         return (q, qd) if self.scaling is None else self.scaling.state(q, qd)
 
     def clock(self):
         return self.data.time / (1.0 if self.scaling is None else self.scaling.gamma)
 
-    def set_input(self, u_form):
-        self.data.ctrl[:] = u_form if self.scaling is None else self.scaling.input_back(u_form)
+    def dimensional_input(self, u_form):
+        return u_form if self.scaling is None else self.scaling.input_back(u_form)
 
 
 def _run_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
                 integrator, family, limit, plant):
     run = _MujocoRun(system, form, variant, timestep, integrator, family, plant)
     model, data = run.model, run.data
+    monitors = Monitors(run.plant_system, "mujoco", variant, controller,
+                        model=model if variant == "joint" else None, J=run.J)
     m = model.nu
     run.set_state(q0, qd0)
     dt_form = model.opt.timestep / (1.0 if run.scaling is None else run.scaling.gamma)
     steps = int(round(duration / dt_form))
+    _check_steps(steps, "duration / timestep")
     ts, qs, qds, us = [], [], [], []
     status, at, cause = "ok", None, None
     t = 0.0
     try:
         for _ in range(steps + 1):
             t = run.clock()
-            q, qd = run.state()
+            q_dim, qd_dim = run.dimensional_state()
+            q, qd = run.to_form(q_dim, qd_dim)
             _check_state(t, q, qd, limit)
+            monitors.check_law(t, q, qd)
             u = _control(controller, t, q, qd, m)
+            data.ctrl[:] = u_dim = run.dimensional_input(u)
+            monitors.check(t, q_dim, qd_dim, u_dim, mj=(model, data))
             ts.append(t), qs.append(q), qds.append(qd), us.append(u)
             if len(ts) > steps:
                 break
-            run.set_input(u)
             mujoco.mj_step(model, data)
             for w in BAD_WARNINGS:
                 if data.warning[w].number:
                     raise Diverged(f"MuJoCo warning {w.name} at "
-                                   f"t = {data.time:.6g} s")
+                                   f"t = {run.clock():.6g}")
+    except Stop as stop:
+        status, at, cause = stop.status, monitors.first[stop.monitor], stop.cause
     except (Diverged, ControllerSingularity) as exc:
         status, at, cause = "diverged", float(t), str(exc)
-        ts, qs, qds, us = ts[:len(us)], qs[:len(us)], qds[:len(us)], us
+    n = run.n
     settings = {"integrator": integrator, "timestep": float(model.opt.timestep),
                 "variant": variant, "model": run.plant_system.name}
-    return dict(t=np.array(ts), q=np.array(qs), qd=np.array(qds),
-                u=np.array(us).reshape(len(ts), m), status=status, diverged_at=at,
-                cause=cause, settings=settings)
+    return dict(t=np.array(ts), q=np.array(qs).reshape(len(ts), n),
+                qd=np.array(qds).reshape(len(ts), n), u=np.array(us).reshape(len(ts), m),
+                status=status, diverged_at=at, cause=cause, monitors=monitors.first,
+                settings=settings)

@@ -40,10 +40,17 @@ class Trajectory:
     settings: dict = field(default_factory=dict)
     #: the growth family of a ``morphed`` run (which limit stands behind it)
     family: str | None = None
+    #: each validity monitor of the run and its first failure time (None: held)
+    monitors: dict = field(default_factory=dict)
 
     @property
     def diverged(self) -> bool:
         return self.status == "diverged"
+
+    @property
+    def ok(self) -> bool:
+        """Neither diverged nor invalid."""
+        return self.status == "ok"
 
     @property
     def coordinates(self) -> tuple:
@@ -103,7 +110,8 @@ class Trajectory:
                 "coordinates": list(self.coordinates), "inputs": list(self.inputs),
                 "settings": self.settings, "t": self.t.tolist(), "q": self.q.tolist(),
                 "qd": self.qd.tolist(), "u": self.u.tolist(), "status": self.status,
-                "diverged_at": self.diverged_at, "cause": self.cause}
+                "diverged_at": self.diverged_at, "cause": self.cause,
+                "monitors": self.monitors}
 
     def save(self, path: str) -> None:
         """CSV (one row per sample, named columns) or NPZ, by the file's suffix."""

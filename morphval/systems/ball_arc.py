@@ -80,6 +80,9 @@ class BallArc(System):
         expected_order=1, grow=lambda p, R: p.replace(R=R),
         substitution=lambda k, epsilon: {k.k7: 1 / epsilon}),)
     target_signs = (1, 1)
+    friction = mu.FRICTION[0]
+    #: the contact variant's geom the ball rolls on
+    track_geom = "arc"
 
     @staticmethod
     def lagrangian(p):
@@ -293,4 +296,20 @@ class BallArc(System):
     def ball_angle(self, q):
         """The ball's absolute rotation theta_BA = theta - phi (R + R_o)/R_o (eq 3.2.16)."""
         return q[0] - q[1] * (self.params.R + self.params.R_o) / self.params.R_o
+
+    # ---- what rolling needs (the validity monitors of ``sim.monitors``) -----
+    def ball_centre(self, q):
+        """(x_c, y_c) of eqs 3.2.1-3.2.2."""
+        theta, phi = q
+        a, b = self.params.R + self.params.R_o, self.params.R - self.params.H
+        return np.array([a * np.sin(phi - theta) + b * np.sin(theta),
+                         a * np.cos(phi - theta) - b * np.cos(theta)])
+
+    def contact_normal(self, q):
+        """The arc's outward normal at the contact: from S toward the ball centre."""
+        return np.array([np.sin(q[1] - q[0]), np.cos(q[1] - q[0])])
+
+    def on_track(self, q) -> bool:
+        """The arc is a whole cylinder: the ball can only leave it by losing contact."""
+        return True
 

@@ -68,6 +68,12 @@ class BallBeam(System):
     inputs = ("tau_BB",)
     state_ranges = ((-np.pi, np.pi), (-0.5, 0.5))
     variants = ("joint", "contact")
+    #: half the beam's length [m] (the model's box), and the friction coefficient the
+    #: rolling model assumes (the contact variant's)
+    track_half_length = 0.5
+    friction = mu.FRICTION[0]
+    #: the contact variant's geom the ball rolls on
+    track_geom = "beam"
     reference_length = "R_o"
     framing = Framing(moving=(("geom", "ball"),), anchors=((0.0, 0.0, 0.0),),
                       min_half=5.0, max_half=20.0)
@@ -173,7 +179,7 @@ class BallBeam(System):
             raise ValueError(f"variant of {self.name} must be joint or contact, got {variant!r}")
         p = self.params
         root = mu.new_model(f"{self.name}_{variant}", p.g)
-        half_len, half_thick = 0.5, 0.005
+        half_len, half_thick = self.track_half_length, 0.005
         root.worldbody.add("geom", name="floor", type="plane", size=(2, 2, 0.1),
                            pos=(0, 0, -0.3), material="grid", contype=0, conaffinity=0)
         beam = root.worldbody.add("body", name="beam")
@@ -229,4 +235,19 @@ class BallBeam(System):
     def ball_angle(self, q):
         """The ball's absolute rotation theta_B = theta - r/R_o (eq 3.1.15)."""
         return q[0] - q[1] / self.params.R_o
+
+    # ---- what rolling needs (the validity monitors of ``sim.monitors``) -----
+    def ball_centre(self, q):
+        """(x_c, y_c) of eqs 3.1.5-3.1.6."""
+        theta, r = q
+        a = self.params.R_o + self.params.H
+        return np.array([r * np.cos(theta) - a * np.sin(theta), r * np.sin(theta) + a * np.cos(theta)])
+
+    def contact_normal(self, q):
+        """The beam surface's outward normal (-sin theta, cos theta)."""
+        return np.array([-np.sin(q[0]), np.cos(q[0])])
+
+    def on_track(self, q) -> bool:
+        """The ball's contact point lies on the beam (|r| within its half length)."""
+        return abs(q[1]) <= self.track_half_length
 

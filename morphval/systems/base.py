@@ -29,21 +29,28 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import types
 from dataclasses import dataclass, field, fields
 from typing import Callable
 
 import numpy as np
 
+from ..errors import InputError, vector
+
 FORMS = ("full", "dimensionless", "morphed")
+#: every nonzero parameter's magnitude in SI units: beyond these, products such as
+#: m L^2 leave the range in which MuJoCo compiles (mjMINVAL = 1e-15) or the suite's
+#: 1e-9 cross-check can hold, and squares of 1e200 overflow
+PARAM_MAGNITUDE = (1e-9, 1e9)
 _SUFFIX = {"full": "", "dimensionless": "_n", "morphed": "_m"}
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """An impossible parameter value; the message names it and its allowed range."""
 
     def __init__(self, name: str, message: str):
-        super().__init__(f"parameter {name}: {message}")
+        super().__init__(f"parameter {name}", message)
         self.name = name
 
 
@@ -89,18 +96,23 @@ class Params:
         self.derive()
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
                 raise ParameterError(f.name, f"must be a number, got {value!r}")
+            value = float(value)
             if not math.isfinite(value):
                 raise ParameterError(f.name, f"must be finite, got {value}")
+            unit = f.metadata["unit"]
             lo = f.metadata.get("minimum")
             if lo is not None:
                 bad = value < lo if f.metadata["inclusive"] else value <= lo
                 if bad:
                     op = ">=" if f.metadata["inclusive"] else ">"
-                    raise ParameterError(
-                        f.name, f"must be {op} {lo:g} {f.metadata['unit']}, got {value:g}")
-            object.__setattr__(self, f.name, float(value))
+                    raise ParameterError(f.name, f"must be {op} {lo:g} {unit}, got {value:g}")
+            if value != 0 and not PARAM_MAGNITUDE[0] <= abs(value) <= PARAM_MAGNITUDE[1]:
+                raise ParameterError(
+                    f.name, f"must be 0 or of magnitude in [{PARAM_MAGNITUDE[0]:g}, "
+                    f"{PARAM_MAGNITUDE[1]:g}] {unit}, got {value:g}")
+            object.__setattr__(self, f.name, value)
         self.check()
 
     def derive(self) -> None:
@@ -234,11 +246,18 @@ class Equations:
         return self.coriolis_matrix(q, qd) @ qd_vec + self.gravity(q)
 
     def accelerations(self, q, qd, u):
-        """Forward dynamics q'' = M^-1 (B u - C q' - G)."""
+        """Forward dynamics q'' = M^-1 (B u - C q' - G); q, q' of n and u of m finite
+        numbers (checked; the rollouts call ``accelerations_of`` unchecked)."""
         if self.xp.name == "sympy":
             rhs = self.input_matrix() @ self.xp.vector(list(u)) - self.bias(q, qd)
             return self.mass_matrix(q).LUsolve(rhs)
-        rhs = self.input_matrix() @ np.asarray(u, float) - self.bias(q, qd)
+        n = len(self.coordinates)
+        m = np.shape(self._input(self.p, NUMPY))[1]
+        return self.accelerations_of(vector("q", q, n), vector("qd", qd, n), vector("u", u, m))
+
+    def accelerations_of(self, q, qd, u):
+        """``accelerations`` without the argument checks (numpy arrays of the right shape)."""
+        rhs = self.input_matrix() @ u - self.bias(q, qd)
         return np.linalg.solve(self.mass_matrix(q), rhs)
 
 

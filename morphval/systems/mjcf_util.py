@@ -53,7 +53,13 @@ def contact_geom(body, **geom) -> None:
 
 def new_model(name: str, g: float, *, timestep: float = 1e-3):
     """A PyMJCF root in the thesis's conventions (dm_control is imported here, not
-    with the package: the equations and the control laws need numpy only)."""
+    with the package: the equations and the control laws need numpy only).
+
+    The scene (display only, nothing here touches the dynamics): a gradient
+    skybox, a soft headlight and one directional light, no shadows; the
+    ``grid`` material a floor plane wears (``output.camera`` rescales its tiles
+    to the system's reference length when rendering).
+    """
     from dm_control import mjcf
 
     root = mjcf.RootElement(model=name)
@@ -62,13 +68,35 @@ def new_model(name: str, g: float, *, timestep: float = 1e-3):
     root.option.timestep = timestep
     root.option.integrator = "RK4"
     root.option.flag.autoreset = "disable"  # a divergence must stay visible
-    root.visual.quality.offsamples = 0
-    root.asset.add("texture", name="grid", type="2d", builtin="checker",
-                   rgb1=(0.2, 0.3, 0.4), rgb2=(0.1, 0.2, 0.3), width=64, height=64)
-    root.asset.add("material", name="grid", texture="grid", texrepeat=(8, 8))
-    root.worldbody.add("light", name="sun", pos=(0, -2, 4), dir=(0, 0.5, -1),
-                       directional=True, castshadow=False)
+    scene(root)
     return root
+
+
+#: the scene's colours: sky from zenith (SKY_TOP) to horizon (SKY_HORIZON), floor tiles
+SKY_TOP, SKY_HORIZON = (0.22, 0.36, 0.56), (0.72, 0.80, 0.88)
+FLOOR_RGB = ((0.56, 0.56, 0.53), (0.44, 0.44, 0.42))
+
+
+def scene(root) -> None:
+    """Sky, lights and the floor's material on a PyMJCF root (visual settings only)."""
+    root.visual.quality.offsamples = 0
+    root.visual.quality.shadowsize = 0
+    root.visual.headlight.ambient = (0.35, 0.35, 0.35)
+    root.visual.headlight.diffuse = (0.45, 0.45, 0.45)
+    root.visual.headlight.specular = (0.1, 0.1, 0.1)
+    root.visual.rgba.haze = SKY_HORIZON + (1.0,)
+    # MuJoCo's gradient sky: rgb1 above, rgb2 below; the lower half (under the floor) is
+    # rarely seen, so the horizon colour runs on down to keep the join invisible
+    root.asset.add("texture", name="sky", type="skybox", builtin="gradient",
+                   rgb1=SKY_TOP, rgb2=SKY_HORIZON, width=256, height=1536)
+    root.asset.add("texture", name="grid", type="2d", builtin="checker",
+                   rgb1=FLOOR_RGB[0], rgb2=FLOOR_RGB[1], width=64, height=64,
+                   mark="edge", markrgb=(0.36, 0.36, 0.34))
+    root.asset.add("material", name="grid", texture="grid", texrepeat=(8, 8),
+                   reflectance=0)
+    root.worldbody.add("light", name="sun", pos=(0, -2, 4), dir=(0.3, 0.6, -1),
+                       directional=True, castshadow=False, diffuse=(0.55, 0.55, 0.52),
+                       specular=(0.15, 0.15, 0.15), ambient=(0.05, 0.05, 0.05))
 
 
 def rigid_inertia(body, pos, mass: float, inertia: float) -> None:

@@ -1,0 +1,31 @@
+"""Progress on long work: tqdm bars on stderr, quiet when stderr is not a terminal
+or when asked (the command line's ``--quiet``, or ``MORPHVAL_QUIET=1``)."""
+from __future__ import annotations
+
+import os
+import sys
+
+from tqdm import tqdm
+
+_QUIET = False
+
+
+def set_quiet(quiet: bool) -> None:
+    global _QUIET
+    _QUIET = bool(quiet)
+
+
+def enabled() -> bool:
+    return not (_QUIET or os.environ.get("MORPHVAL_QUIET") == "1" or not sys.stderr.isatty())
+
+
+def bar(total=None, desc: str = "", unit: str = "it", **kwargs) -> tqdm:
+    """A tqdm bar on stderr (disabled where progress is quiet)."""
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=not enabled(),
+                leave=False, dynamic_ncols=True, **kwargs)
+
+
+def note(message: str) -> None:
+    """One line of progress text on stderr (above any bar), unless quiet."""
+    if enabled():
+        tqdm.write(message, file=sys.stderr)

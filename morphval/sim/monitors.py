@@ -1,0 +1,210 @@
+"""Validity monitors: every modelling assumption a rollout rests on, checked as it runs.
+
+A rollout can go wrong in two ways, and both are results, never exceptions:
+it *diverges* (non-finite numbers, MuJoCo's bad-acceleration warnings, a
+control law through its singularity), or it stays finite but *leaves its
+model's validity* (status ``invalid``): the ball would need more friction than
+the track gives, loses contact, leaves the beam; an unforced run stops
+conserving energy; MuJoCo reports any other warning. Each monitor below is
+checked at every MuJoCo step, or at every output sample of the analytic engine,
+and the run stops at the first failure, named with its time and cause.
+
+``rolling`` (the rolling systems, analytic engine and joint variant): the ball
+centre c(q) (eqs 3.1.5-3.1.6, 3.2.1-3.2.2) accelerates as a_c = J q'' + q'^T
+(d^2 c/dq^2) q' with q'' from the equations of motion, so the track must push on
+the ball with F = m (a_c + g y^) (the only other force on it is its weight):
+normal component N = F . n and tangential F_t = F . t at the contact normal n.
+Rolling without slip needs N > 0 and |F_t| <= mu N, mu the contact variant's
+friction coefficient (``System.friction``).
+``contact`` (contact variant): MuJoCo's own contact between ball and track
+exists (their gap below ``CONTACT_GAP`` of the ball's radius) and does not slide
+(slip speed below ``SLIP_SPEED``).
+``on_track``: the ball's contact point lies on the track (``System.on_track``).
+``energy`` (unforced runs, joint variant or analytic): |E - E0| stays below
+``ENERGY_DRIFT`` of the run's energy scale (largest kinetic energy plus range
+of potential energy so far), E from MuJoCo's energy of the joint model.
+``singular_law`` (a law with ``denominators``): no denominator changes sign
+between two steps; a sign change is the law's singularity, so it is named as
+the cause (status ``diverged``) before the huge inputs it causes reach MuJoCo.
+``mujoco_warnings`` (MuJoCo engine): any warning MuJoCo raises other than the
+bad-acceleration ones, which are divergences.
+"""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from .contact import slip_speed
+
+#: an unforced run's energy may drift by this fraction of its energy scale. Measured
+#: drifts over 5 s of every system from random states (RK4, 1e-3 s; DOP853 at rtol
+#: 1e-11) stay below 1e-6 (the rolling joint variants' soft spin tie dissipates
+#: least of all); 1e-3 is a thousand-fold margin and catches RK4 losing 70 % of a
+#: cart-pole spun at 3000 rad/s within a step.
+ENERGY_DRIFT = 1e-3
+#: the contact variant's ball slides when its contact point moves faster than this
+#: over the track [m/s]; soft contact creeps at ~1e-5 m/s while it rolls (measured).
+SLIP_SPEED = 1e-3
+#: the contact variant's ball has left the track when the gap between them exceeds
+#: this fraction of its radius (``mj_geomDistance``; at rest the soft contact's
+#: penetration is ~1e-6 R_o)
+CONTACT_GAP = 0.01
+#: step for the numerical derivatives of the ball centre c(q) (q is O(1) rad or m)
+_H1, _H2 = 1e-6, 1e-4
+
+
+class Stop(Exception):
+    """A monitor failed: ``status`` (``invalid`` or ``diverged``), ``monitor`` and why."""
+
+    def __init__(self, status: str, monitor: str, cause: str):
+        super().__init__(cause)
+        self.status, self.monitor, self.cause = status, monitor, cause
+
+
+def _ball_acceleration(system, q, qd, qdd):
+    """d^2 c/dt^2 = J q'' + q'^T (d^2 c / dq^2) q' by central differences."""
+    n = len(q)
+    J = np.column_stack([(system.ball_centre(q + _H1 * e) - system.ball_centre(q - _H1 * e))
+                         / (2 * _H1) for e in np.eye(n)])
+    speed = float(np.linalg.norm(qd))
+    if speed == 0.0:
+        return J @ qdd
+    v = qd / speed
+    curvature = (system.ball_centre(q + _H2 * v) - 2 * system.ball_centre(q)
+                 + system.ball_centre(q - _H2 * v)) / _H2 ** 2
+    return J @ qdd + speed ** 2 * curvature
+
+
+def rolling_forces(system, q, qd, u):
+    """(N, F_t): the normal and tangential force the track must exert for the rolling
+    model's motion at (q, q', u) (module docstring); dimensional, full form."""
+    qdd = system.equations("full").accelerations_of(q, qd, u)
+    p = system.params
+    force = p.m * (_ball_acceleration(system, q, qd, qdd) + np.array([0.0, p.g]))
+    n = system.contact_normal(q)
+    return float(force @ n), float(force @ np.array([n[1], -n[0]]))
+
+
+class Monitors:
+    """The monitors that apply to one rollout, with the first failure time of each.
+
+    ``system`` is the dimensional system whose model runs (the true plant),
+    ``variant`` its model variant, ``model`` the compiled joint-variant MjModel
+    used for energies (None: compiled here when needed), ``law`` the controller
+    (None: unforced).
+    """
+
+    def __init__(self, system, engine: str, variant: str, law=None, model=None, J=None):
+        self.system, self.variant, self.law = system, variant, law
+        rolling = hasattr(system, "ball_centre")
+        self.names = []
+        if rolling and variant == "joint":
+            self.names.append("rolling")
+        if rolling and variant == "contact":
+            self.names.append("contact")
+        if rolling:
+            self.names.append("on_track")
+        if law is None and variant == "joint":
+            self.names.append("energy")
+        if law is not None and hasattr(law, "denominators"):
+            self.names.append("singular_law")
+        if engine == "mujoco":
+            self.names.append("mujoco_warnings")
+        self.first = {name: None for name in self.names}
+        self._signs = None
+        self._energy = None
+        if "energy" in self.names:
+            self._energy = _Energy(system, model, J)
+
+    def _fail(self, t, status, monitor, cause):
+        self.first[monitor] = float(t)
+        raise Stop(status, monitor, f"{cause} at t = {t:.6g}")
+
+    def check(self, t, q, qd, u, mj=None) -> None:
+        """Raise ``Stop`` at the first failing monitor. (q, qd, u): the dimensional
+        state and the input acting from t; ``mj``: (model, data) at that state."""
+        system = self.system
+        if "on_track" in self.first and not system.on_track(q):
+            self._fail(t, "invalid", "on_track", f"the ball left the track (q = {_fmt(q)})")
+        if "rolling" in self.first:
+            N, F_t = rolling_forces(system, q, qd, u)
+            if not N > 0:
+                self._fail(t, "invalid", "rolling",
+                           f"rolling model invalid: the normal force N = {N:.3g} N is not positive")
+            if abs(F_t) > system.friction * N:
+                self._fail(t, "invalid", "rolling",
+                           f"rolling model invalid: friction needed {abs(F_t):.3g} N exceeds "
+                           f"mu N = {system.friction * N:.3g} N (the ball slips)")
+        if "contact" in self.first and mj is not None:
+            self._check_contact(t, *mj)
+        if self._energy is not None:
+            drift = self._energy.drift(q, qd)
+            if drift > ENERGY_DRIFT:
+                self._fail(t, "invalid", "energy",
+                           f"energy not conserved on an unforced run: drift {drift:.3g} of its "
+                           f"scale (> {ENERGY_DRIFT:g}; the integration is inaccurate)")
+        if "mujoco_warnings" in self.first and mj is not None:
+            warned = np.flatnonzero(mj[1].warning.number)
+            if len(warned):
+                name = mujoco.mjtWarning(int(warned[0])).name
+                self._fail(t, "invalid", "mujoco_warnings", f"MuJoCo warning {name}")
+
+    def _check_contact(self, t, model, data):
+        track = model.geom(self.system.track_geom).id
+        gap = mujoco.mj_geomDistance(model, data, model.geom("ball").id, track, 1.0, None)
+        if gap > CONTACT_GAP * self.system.params.R_o:
+            self._fail(t, "invalid", "contact",
+                       f"the ball lost contact with the track (gap {gap:.3g} m)")
+        slip = slip_speed(model, data)
+        if slip > SLIP_SPEED:
+            self._fail(t, "invalid", "contact",
+                       f"the ball slips on the track ({slip:.3g} m/s > {SLIP_SPEED:g})")
+
+    def check_law(self, t, q, qd) -> None:
+        """Before the law is evaluated at (q, q') of its form: did a denominator change
+        sign since the last step?"""
+        if "singular_law" not in self.first:
+            return
+        values = self.law.denominators(q, qd)
+        signs = {k: math.copysign(1.0, v) for k, v in values.items()}
+        if self._signs is not None:
+            for name, s in signs.items():
+                if s != self._signs[name]:
+                    self._fail(t, "diverged", "singular_law",
+                               f"control law singular: {name} changed sign (through zero)")
+        self._signs = signs
+
+
+class _Energy:
+    """T + V of the joint model at dimensional states, and its drift from the start."""
+
+    def __init__(self, system, model, J):
+        from ..systems import mjcf_util as mu
+        from .plant import reduction
+
+        self.model = model if model is not None else mu.compile_model(system.mjcf("joint"))
+        self.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
+        self.data = mujoco.MjData(self.model)
+        self.J = J if J is not None else reduction(self.model, len(system.coordinates))
+        self.E0 = None
+        self.T_max, self.V_lo, self.V_hi = 0.0, math.inf, -math.inf
+
+    def drift(self, q, qd) -> float:
+        d = self.data
+        d.qpos[:], d.qvel[:] = self.J @ q, self.J @ qd
+        mujoco.mj_forward(self.model, d)
+        V, T = float(d.energy[0]), float(d.energy[1])
+        if self.E0 is None:
+            self.E0 = T + V
+        self.T_max = max(self.T_max, T)
+        self.V_lo, self.V_hi = min(self.V_lo, V), max(self.V_hi, V)
+        scale = self.T_max + (self.V_hi - self.V_lo)
+        if scale <= 1e-12 * (abs(self.E0) + 1e-300):
+            return 0.0  # at rest at an equilibrium: nothing to drift
+        return abs(T + V - self.E0) / scale
+
+
+def _fmt(q) -> str:
+    return "(" + ", ".join(f"{x:.4g}" for x in q) + ")"
