@@ -17,6 +17,8 @@ import importlib
 import pkgutil
 from typing import Callable
 
+from morphval.errors import InputError
+
 from .base import Controller, ControllerSingularity
 
 #: (system name, law name) -> factory(system, form, gains=None, **options) -> Controller
@@ -51,14 +53,14 @@ def make(name: str | None, system, form: str = "full", gains=None, **options) ->
     """
     name = name or system.default_controller
     if name is None:
-        raise ValueError(f"{system.name} has no default control law; known: "
+        raise InputError("controller", f"{system.name} has no default control law; known: "
                          f"{', '.join(available(system.name)) or 'none'}")
     key = (system.name, name)
     if key not in _REGISTRY:
         known = available(system.name)
         close = difflib.get_close_matches(str(name), known, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
-        raise ValueError(f"unknown controller {name!r} for {system.name}{hint} "
+        raise InputError("controller", f"unknown controller {name!r} for {system.name}{hint} "
                          f"(known: {', '.join(known) or 'none'})")
     law = _REGISTRY[key](system, form, gains, **options)
     law.name = name

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from morphval.errors import InputError, real
 from morphval.systems.base import System
 
 from . import register
@@ -50,6 +51,12 @@ class CLGains:
     epsilon: float = 1e-5
     xi: float = -0.02
     c: float = 0.015
+
+    def __post_init__(self):
+        for name in ("kappa", "epsilon", "xi", "c"):
+            object.__setattr__(self, name, real(f"gains.{name}", getattr(self, name)))
+        if self.xi == 0:
+            raise InputError("gains.xi", "must be nonzero (eqs 4.1.16-4.1.17 divide by it), got 0")
 
 
 #: section 4.2.5: the rotary pendulum's gains (kappa = 25, as in [19])
@@ -66,9 +73,17 @@ def shaped_input(alpha, beta, lam, D, gains: CLGains, c, s, s_d, theta, theta_d,
     numerator = (k.kappa * beta * sin * (alpha * theta_d ** 2 + D * cos)
                  - B * k.epsilon * D * lam ** 2 * s / beta ** 2 + B * u_d
                  - k.kappa * beta * F_alpha * cos)
-    denominator = guard(alpha - beta ** 2 * (k.kappa + 1) * cos ** 2 / lam, alpha,
-                        "alpha - beta^2 (kappa+1) cos^2(theta)/lambda")
+    denominator = guard(shaping_denominator(alpha, beta, lam, gains, theta), alpha, SHAPING)
     return numerator / denominator
+
+
+#: the name of eq 4.1.14's (4.2.15's) denominator
+SHAPING = "alpha - beta^2 (kappa+1) cos^2(theta)/lambda"
+
+
+def shaping_denominator(alpha, beta, lam, gains: CLGains, theta):
+    """The denominator of eqs 4.1.14 and 4.2.15: zero where the law is singular."""
+    return alpha - beta ** 2 * (gains.kappa + 1) * np.cos(theta) ** 2 / lam
 
 
 class CartPoleCL(Controller):
@@ -79,7 +94,7 @@ class CartPoleCL(Controller):
 
     def __init__(self, system: System, form: str = "full", gains: CLGains = CLGains()):
         if form not in ("full", "dimensionless"):
-            raise ValueError(f"the cart-pole's law has forms full and dimensionless, got {form!r}")
+            raise InputError("form", f"the cart-pole's law has forms full and dimensionless, got {form!r}")
         self.form, self.gains = form, gains
         p = system.params
         if form == "full":
@@ -93,6 +108,11 @@ class CartPoleCL(Controller):
     def __call__(self, t, q, qd):
         return self.checked(shaped_input(*self.constants, self.gains, self.c,
                                          q[0], qd[0], q[1], qd[1]))
+
+    def denominators(self, q, qd) -> dict:
+        """Where the law is singular: eq 4.1.14's denominator (``sim.monitors``)."""
+        alpha, beta, lam, _ = self.constants
+        return {SHAPING: shaping_denominator(alpha, beta, lam, self.gains, q[1])}
 
 
 class RotaryPendulumCL(Controller):
@@ -108,7 +128,7 @@ class RotaryPendulumCL(Controller):
     def __init__(self, system: System, form: str = "full", gains: CLGains = ROTARY_GAINS,
                  mode: str = "exact"):
         if mode not in ("exact", "predictor"):
-            raise ValueError(f"mode must be exact or predictor, got {mode!r}")
+            raise InputError("mode", f"must be exact or predictor, got {mode!r}")
         self.form, self.gains, self.mode = form, gains, mode
         self.equations = system.equations(form)
         self.input_column = self.equations.input_matrix()[:, 0]
@@ -130,22 +150,38 @@ class RotaryPendulumCL(Controller):
         F_alpha = self.alpha_u1 * np.sin(theta) * np.cos(theta) * qd[0] ** 2   # eqs 4.2.16, 4.2.28
         return shaped_input(*self.constants, self.gains, self.c, q[0], qd[0], theta, theta_d, F_alpha)
 
+    def _arm_response(self, q, qd):
+        """(phi'' at tau = 0, d phi''/d tau): the first row of M^-1 (B tau - h)."""
+        e = self.equations
+        (m11, m12), (_, m22) = e.mass_matrix(q)
+        h, b = e.bias(q, qd), self.input_column
+        det = m11 * m22 - m12 * m12
+        return (m12 * h[1] - m22 * h[0]) / det, (m22 * b[0] - m12 * b[1]) / det
+
     def __call__(self, t, q, qd):
         u2 = self.u2(q, qd)
         if self.alpha_u1 == 0.0:
             return self.checked(u2)
         a_s2 = self.alpha_u1 * np.sin(q[1]) ** 2
         damping = -self.alpha_u1 * np.sin(q[1]) * np.cos(q[1]) * qd[0] * qd[1]
-        e = self.equations
-        (m11, m12), (_, m22) = e.mass_matrix(q)
-        h, b = e.bias(q, qd), self.input_column
-        det = m11 * m22 - m12 * m12                                    # first row of M^-1:
-        drift = (m12 * h[1] - m22 * h[0]) / det                        # phi'' at tau = 0
-        gain = (m22 * b[0] - m12 * b[1]) / det                         # d phi'' / d tau
+        drift, gain = self._arm_response(q, qd)
         if self.mode == "predictor":                                 # Appendix D.2
             return self.checked(u2 + damping + a_s2 * (drift + gain * u2))
-        denominator = guard(1.0 - a_s2 * gain, 1.0, "1 - alpha sin^2(theta) dphi''/dtau")
+        denominator = guard(1.0 - a_s2 * gain, 1.0, EXACT_U1)
         return self.checked((u2 + damping + a_s2 * drift) / denominator)
+
+    def denominators(self, q, qd) -> dict:
+        """Where the law is singular: eq 4.2.15's denominator and, for the exact u1,
+        the solve for the arm acceleration (``sim.monitors``)."""
+        alpha, beta, lam, _ = self.constants
+        out = {SHAPING: shaping_denominator(alpha, beta, lam, self.gains, q[1])}
+        if self.alpha_u1 != 0.0 and self.mode == "exact":
+            out[EXACT_U1] = 1.0 - self.alpha_u1 * np.sin(q[1]) ** 2 * self._arm_response(q, qd)[1]
+        return out
+
+
+#: the name of the exact u1's denominator
+EXACT_U1 = "1 - alpha sin^2(theta) dphi''/dtau"
 
 
 @register("cart_pole", "controlled_lagrangian")

@@ -45,10 +45,13 @@ a root with positive real part): the thesis's "unstable" is structural.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from morphval.errors import InputError, real
 
 from . import register
 from .base import Controller, ControllerSingularity, guard
@@ -70,6 +73,9 @@ class IdaPbcGains:
     k_v: float = 20.0
     q_d1: float = math.pi
 
+    def __post_init__(self):
+        _check_gains(self)
+
 
 @dataclass(frozen=True)
 class IdaPbcGainsN:
@@ -79,7 +85,18 @@ class IdaPbcGainsN:
     k: float = 0.0033
     k_pn: float = 1.5291
     k_vn: float = 1.1288
+
+    def __post_init__(self):
+        _check_gains(self)
     q_d1: float = math.pi
+
+
+def _check_gains(gains) -> None:
+    """Finite gains, k nonzero (V_d divides by it, eq 5.2.3)."""
+    for f in dataclasses.fields(gains):
+        object.__setattr__(gains, f.name, real(f"gains.{f.name}", getattr(gains, f.name)))
+    if gains.k == 0:
+        raise InputError("gains.k", "must be nonzero (V_d of eq 5.2.3 divides by it), got 0")
 
 
 def dimensionless_gains(params, gains: IdaPbcGains = IdaPbcGains()) -> IdaPbcGainsN:
@@ -187,11 +204,21 @@ def grad2_pMdp(c: Constants, k: float, varphi: float, q2: float, p: np.ndarray) 
     return c.c3 * ((c.c1 - c.c2) * p[0] - p[1] * varphi) ** 2 * np.sin(q2) / (base ** 2 * k)
 
 
+#: the name of M_d's determinant, the law's denominator
+DELTA_D = "Delta_d = d1 d4 - d2 d3"
+
+
+def delta_d(c: Constants, k: float, varphi: float, q2: float) -> float:
+    """det M_d (eqs 5.2.2, 5.2.13): zero where the law is singular."""
+    (d1, d2), (d3, d4) = mass_matrix_d(c, k, varphi, q2)
+    return d1 * d4 - d2 * d3
+
+
 def shaped_input(c: Constants, k, varphi, k_p, k_v, q_d1, q1, q2, p, s=1.0) -> float:
     """u of eq 5.2.1 with p = M q'; in the c_in (g = 1), p_n and s = k2 it is
     -tau_N of eq 5.2.25 (module docstring)."""
     (d1, d2), (d3, d4) = mass_matrix_d(c, k, varphi, q2)
-    delta_d = guard(d1 * d4 - d2 * d3, abs(d1 * d4) + abs(d2 * d3), "Delta_d = d1 d4 - d2 d3")
+    delta_d = guard(d1 * d4 - d2 * d3, abs(d1 * d4) + abs(d2 * d3), DELTA_D)
     w = np.array([d4 * p[0] - d2 * p[1], -d3 * p[0] + d1 * p[1]]) / delta_d   # M_d^-1 p
     lam1, lam2 = lambdas(c, k, varphi, q2)
     j2 = w @ alphas(c, k, q2, lam1, lam2)               # p^T M_d^-1 alpha (M_d symmetric)
@@ -223,6 +250,10 @@ class IdaPbcFull(Controller):
                          self.momenta(q, qd))
         return self.checked(u)
 
+    def denominators(self, q, qd) -> dict:
+        """Where the law is singular: det M_d (``sim.monitors``)."""
+        return {DELTA_D: delta_d(self.c, self.gains.k, self.gains.varphi, q[1])}
+
 
 class IdaPbcDimensionless(Controller):
     """Eq 5.2.25 (as corrected) on the dimensionless pendubot (5.1.29-5.1.32):
@@ -247,6 +278,10 @@ class IdaPbcDimensionless(Controller):
         u = shaped_input(self.c, g.k, g.varphi_n, g.k_pn, g.k_vn, g.q_d1, np.pi - k2 * q[0], q[1],
                          self.momenta(q, qd), s=k2)
         return self.checked(-u)
+
+    def denominators(self, q, qd) -> dict:
+        """Where the law is singular: det M_dn (``sim.monitors``)."""
+        return {DELTA_D: delta_d(self.c, self.gains.k, self.gains.varphi_n, q[1])}
 
 
 class IdaPbcMorphed(Controller):
@@ -282,7 +317,7 @@ def for_system(system, form: str = "full", gains=None, family: str | None = None
     gains = IdaPbcGains() if gains is None else gains
     if form == "full":
         if not isinstance(gains, IdaPbcGains):
-            raise ValueError(f"the full IDA-PBC law takes IdaPbcGains, got {gains!r}")
+            raise InputError("gains", f"the full IDA-PBC law takes IdaPbcGains, got {gains!r}")
         return IdaPbcFull(system.params, gains)
     gains_n = dimensionless_gains(system.params, gains) if isinstance(gains, IdaPbcGains) else gains
     if form == "dimensionless":

@@ -63,6 +63,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from morphval.systems.two_link import TwoLink, TwoLinkParams
+from morphval.errors import InputError
 
 from . import register
 from .base import Controller
@@ -108,7 +109,7 @@ def true_plant(params: TwoLinkParams, load: Load = Load(),
 
 def _check_nominal(nominal):
     if nominal not in NOMINALS:
-        raise ValueError(f"nominal must be one of {', '.join(NOMINALS)}, got {nominal!r}")
+        raise InputError("nominal", f"must be one of {', '.join(NOMINALS)}, got {nominal!r}")
 
 
 # --------------------------------------------------------------------------
@@ -116,7 +117,7 @@ def _check_nominal(nominal):
 def _positive_tuple(obj, name, n):
     value = tuple(float(x) for x in np.broadcast_to(getattr(obj, name), (n,)))
     if not all(math.isfinite(x) and x > 0 for x in value):
-        raise ValueError(f"gain {name} must be {n} positive finite numbers, got {value}")
+        raise InputError(f"gains.{name}", f"must be {n} positive finite numbers, got {value}")
     object.__setattr__(obj, name, value)
 
 
@@ -124,7 +125,7 @@ def _check_gains(obj, names):
     for name, n in names:
         _positive_tuple(obj, name, n)
     if obj.boundary not in BOUNDARIES:
-        raise ValueError(f"boundary must be one of {', '.join(BOUNDARIES)}, got {obj.boundary!r}")
+        raise InputError("gains.boundary", f"must be one of {', '.join(BOUNDARIES)}, got {obj.boundary!r}")
 
 
 @dataclass(frozen=True)

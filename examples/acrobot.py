@@ -166,8 +166,7 @@ class Acrobot(Pendubot):
     def mjcf(self, variant="joint"):
         """The pendubot's arm (shoulder at the origin, link 1 hanging down at q1 = 0)
         with the motor on q2 only."""
-        if variant not in self.variants:
-            raise ValueError(f"variant of {self.name} must be joint, got {variant!r}")
+        self.check_variant(variant)
         root = mu.new_model(f"{self.name}_{variant}", self.params.g)
         _, q2 = self.build_arm(root)
         mu.motor(root, "u", q2)

@@ -1,19 +1,29 @@
 """The ``morphval`` command line (the README's "Command line"): a thin layer over the API.
 
-Exit status: 0 when every check passed, 1 when one failed, 2 on bad input.
-With ``--json`` stdout holds one JSON document and nothing else; progress
-and tables go to stderr in that case.
+Exit status: 0 when every check passed and every run ended ``ok``; 1 when a
+check failed, a run diverged or left its model's validity, or morphval itself
+failed (a bug, said as such); 2 on bad input, with one line naming the argument,
+its allowed range and the value received. No traceback reaches a user. With
+``--json`` stdout holds one JSON document and nothing else (no NaN or Infinity:
+null); progress and tables go to stderr in that case.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import re
 import sys
+import warnings
 
+from . import errors as E
+from . import progress as P
 from . import systems as S
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+#: the most random states per parameter set ``crosscheck`` and ``report`` take
+#: (1e4 x 5 sets x 7 systems is ~3 min)
+MAX_STATES = 10_000
 
 
 class BadInput(Exception):
@@ -68,13 +78,24 @@ def load_system_files(paths) -> None:
 
 def emit(doc, as_json: bool, text: str) -> None:
     if as_json:
-        print(json.dumps(doc, indent=1, default=float))
+        print(json.dumps(E.jsonable(doc), indent=1, allow_nan=False))
     else:
         print(text)
 
 
 def progress(message: str) -> None:
-    print(message, file=sys.stderr, flush=True)
+    P.note(message)
+
+
+def run_verdict(command: str, traj) -> int:
+    """0 for a run that ended ok; else one line on stderr and 1."""
+    if traj.ok:
+        return EXIT_OK
+    cause = re.sub(r" at t = [-+.\deE]+( s)?$", "", str(traj.cause))
+    clock = "s" if traj.form == "full" else "t/gamma"
+    print(f"morphval: {command}: {traj.system.name} {traj.status} at t = {traj.diverged_at:.6g}"
+          f" {clock}: {cause}", file=sys.stderr)
+    return EXIT_FAILED
 
 
 # ---------------------------------------------------------------------------
@@ -82,10 +103,10 @@ def progress(message: str) -> None:
 def cmd_model(args) -> int:
     from .systems.mjcf_util import compile_model
 
+    if args.output:
+        E.output_file("-o", args.output, (".xml",))
     system = make_system(args.system, args.set)
-    if args.variant not in system.variants:
-        raise BadInput(f"variant of {system.name} must be one of {', '.join(system.variants)}, "
-                       f"got {args.variant!r}")
+    system.check_variant(args.variant)
     root = system.mjcf(args.variant)
     compile_model(root)  # a model that does not compile is never written
     xml = root.to_xml_string()
@@ -102,8 +123,8 @@ def cmd_crosscheck(args) -> int:
     from .checks import crosscheck
 
     names = check_names(args.systems) or list(S.SYSTEMS)
-    if args.states < 1:
-        raise BadInput(f"--states must be >= 1, got {args.states}")
+    E.integer("--states", args.states, lo=1, hi=MAX_STATES)
+    E.integer("--seed", args.seed, lo=0, hi=2 ** 32 - 1)
     doc = crosscheck.run(names, states=args.states, seed=args.seed,
                          progress=lambda r: progress(f"  {r.name}: checked {r.states} states"))
     emit(doc, args.json, crosscheck.table(doc))
@@ -139,30 +160,29 @@ def cmd_simulate(args) -> int:
     import controllers
     from .sim.simulate import simulate
 
-    system = make_system(args.system, args.set)
-    if args.form == "morphed" and system.target is None:
-        raise BadInput(f"{system.name} does not morph; --form full or dimensionless")
-    q0, qd0 = parse_initial(system, args.form, args.ic)
-    try:
-        controller = controllers.make(args.controller, system, args.form) if args.controller else None
-        if not (args.duration > 0 and math.isfinite(args.duration)):
-            raise ValueError(f"--duration must be positive and finite, got {args.duration}")
-        traj = simulate(system, form=args.form, engine=args.engine, variant=args.variant,
-                        controller=controller, q0=q0, qd0=qd0, duration=args.duration)
-    except (ValueError, S.ParameterError) as exc:
-        raise BadInput(str(exc)) from None
     if args.out:
-        try:
-            traj.save(args.out)
-        except ValueError as exc:
-            raise BadInput(str(exc)) from None
+        E.output_file("--out", args.out, (".csv", ".npz"))
+    every = E.integer("--every", args.every, lo=1)
+    system = make_system(args.system, args.set)
+    system.check_form(args.form)
+    q0, qd0 = parse_initial(system, args.form, args.ic)
+    controller = (controllers.make(args.controller, system, args.form)
+                  if args.controller else None)
+    traj = simulate(system, form=args.form, engine=args.engine, variant=args.variant,
+                    controller=controller, q0=q0, qd0=qd0, duration=args.duration)
+    if args.out:
+        traj.save(args.out)
     text = (f"{system.name} ({args.form}, {args.engine}, {args.variant}) "
             f"controller={traj.controller}: {traj.status}"
-            + (f" at t = {traj.diverged_at:.4g} ({traj.cause})" if traj.diverged else "")
-            + f"\n  final q = {traj.q[-1].tolist()}, q' = {traj.qd[-1].tolist()}"
+            + (f" at t = {traj.diverged_at:.4g} ({traj.cause})" if not traj.ok else "")
+            + (f"\n  final q = {traj.q[-1].tolist()}, q' = {traj.qd[-1].tolist()}" if len(traj.t)
+               else "")
             + (f"\n  written to {args.out}" if args.out else ""))
-    emit(traj.asdict(), args.json, text)
-    return EXIT_OK
+    doc = traj.asdict()
+    for key in ("t", "q", "qd", "u"):
+        doc[key] = doc[key][::every] + ([doc[key][-1]] if (len(doc[key]) - 1) % every else [])
+    emit(doc, args.json, text)
+    return run_verdict("simulate", traj)
 
 
 def cmd_scenario(args) -> int:
@@ -170,8 +190,7 @@ def cmd_scenario(args) -> int:
 
     table = scenarios.by_name()
     for name in args.names:
-        if name not in table:
-            raise BadInput(f"unknown scenario {name!r}; known: {', '.join(table)}")
+        E.choice("scenario", name, table)
     results = []
     for name in args.names or list(table):
         progress(f"  running {name} ...")
@@ -192,14 +211,11 @@ def cmd_study(args) -> int:
             raise BadInput(f"--values expects numbers separated by commas, got {args.values!r}") from None
         if any(not (math.isfinite(v) and v > 0) for v in values):
             raise BadInput(f"--values must be positive and finite, got {args.values}")
-    if not (args.tolerance > 0):
-        raise BadInput(f"--tolerance must be > 0, got {args.tolerance}")
-    try:
-        doc = study.study(args.system, family=args.family, values=values, out=args.out,
-                          tolerance=args.tolerance, workers=args.workers,
-                          closed_loop=not args.open_loop_only, progress=progress)
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
+    E.real("--tolerance", args.tolerance, lo=0, lo_open=True)
+    E.output_dir("--out", args.out)
+    doc = study.study(args.system, family=args.family, values=values, out=args.out,
+                      tolerance=args.tolerance, workers=args.workers,
+                      closed_loop=not args.open_loop_only, progress=progress)
     study.plot(doc, f"{args.out}/{doc['original']}_{doc['family']}.png")
     emit(doc, args.json, study.table(doc) + f"\nwritten to {args.out}/ ({doc['original']}_"
                                             f"{doc['family']}.json, .csv, .png)")
@@ -213,11 +229,9 @@ def cmd_render(args) -> int:
     from .sim.simulate import simulate
     from .studies import pair
 
+    E.output_file("-o", args.output, (".mp4",))
     system = make_system(args.system, args.set)
-    if not args.output.endswith(".mp4"):
-        raise BadInput(f"-o must name an .mp4 file, got {args.output!r}")
-    if not (args.duration > 0 and math.isfinite(args.duration)):
-        raise BadInput(f"--duration must be positive and finite, got {args.duration}")
+    E.real("--duration", args.duration, lo=0, lo_open=True)
     try:
         if args.side_by_side:
             if system.target is None:
@@ -229,20 +243,20 @@ def cmd_render(args) -> int:
                                              args.duration, controller=args.controller,
                                              closed_loop=bool(args.controller))
             info = replay.render_side_by_side(original, target, args.output)
+            runs = (original, target)
         else:
             q0, qd0 = parse_initial(system, "full", args.ic)
             ctrl = controllers.make(args.controller, system, "full") if args.controller else None
             traj = simulate(system, controller=ctrl, q0=q0, qd0=qd0, duration=args.duration,
                             variant=args.variant)
             info = replay.render_trajectory(traj, args.output, variant=args.variant)
+            runs = (traj,)
     except RenderUnavailable as exc:
         print(f"morphval: error: {exc}", file=sys.stderr)
         return EXIT_FAILED
-    except (ValueError, S.ParameterError) as exc:
-        raise BadInput(str(exc)) from None
-    progress(f"wrote {info['path']}: {info['frames']} frames at {info['fps']:g} fps, "
-             f"{info['width']}x{info['height']}")
-    return EXIT_OK
+    print(f"wrote {info['path']}: {info['frames']} frames at {info['fps']:g} fps, "
+          f"{info['width']}x{info['height']}", file=sys.stderr)
+    return max(run_verdict("render", traj) for traj in runs)
 
 
 def cmd_bench(args) -> int:
@@ -256,6 +270,8 @@ def cmd_bench(args) -> int:
 def cmd_report(args) -> int:
     from .report import write_report
 
+    E.output_dir("--out", args.out)
+    E.integer("--states", args.states, lo=1, hi=MAX_STATES)
     passed = write_report(args.out, states=args.states, log=progress)
     return EXIT_OK if passed else EXIT_FAILED
 
@@ -279,8 +295,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="morphval", description="Physics validation of morphing mechanical systems (MuJoCo).")
     sub = parser.add_subparsers(dest="command", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
-    p = sub.add_parser("model", help="write a system's MJCF model")
+    p = sub.add_parser("model", parents=[common], help="write a system's MJCF model")
     p.add_argument("system")
     add_system_file(p)
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a parameter value")
@@ -288,7 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="FILE", help="write here instead of stdout")
     p.set_defaults(func=cmd_model)
 
-    p = sub.add_parser("crosscheck", help="analytic equations against MuJoCo, and the morphs")
+    p = sub.add_parser("crosscheck", parents=[common], help="analytic equations against MuJoCo, and the morphs")
     p.add_argument("systems", nargs="*", metavar="SYSTEM")
     add_system_file(p)
     p.add_argument("--states", type=int, default=100, help="random states per parameter set")
@@ -296,22 +314,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_crosscheck)
 
-    p = sub.add_parser("simulate", help="roll a system out, in MuJoCo or as the analytic ODE")
+    p = sub.add_parser("simulate", parents=[common], help="roll a system out, in MuJoCo or as the analytic ODE")
     add_system_arguments(p, "an initial coordinate, or its rate with the suffix _dot")
     p.add_argument("--form", default="full", choices=("full", "dimensionless", "morphed"))
     p.add_argument("--engine", default="mujoco", choices=("mujoco", "analytic"))
     p.add_argument("--variant", default="joint", choices=("joint", "contact"))
     p.add_argument("--duration", type=float, default=5.0, help="in the form's time units")
     p.add_argument("--out", metavar="FILE", help="save the trajectory (.csv or .npz)")
+    p.add_argument("--every", type=int, default=1, metavar="N",
+                   help="--json: keep every Nth sample (and the last)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("scenario", help="the thesis's simulations in MuJoCo, with verdicts")
+    p = sub.add_parser("scenario", parents=[common], help="the thesis's simulations in MuJoCo, with verdicts")
     p.add_argument("names", nargs="*", metavar="NAME")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_scenario)
 
-    p = sub.add_parser("study", help="how fast the original becomes its target as R or L1 grows")
+    p = sub.add_parser("study", parents=[common], help="how fast the original becomes its target as R or L1 grows")
     p.add_argument("system")
     add_system_file(p)
     p.add_argument("--family", help="growth family (arms: tip, uniform_rod)")
@@ -323,7 +343,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_study)
 
-    p = sub.add_parser("render", help="a rollout to mp4, or a system beside its target")
+    p = sub.add_parser("render", parents=[common], help="a rollout to mp4, or a system beside its target")
     add_system_arguments(p, "initial coordinate or _dot rate (side by side: the target's "
                             "dimensionless coordinates)")
     p.add_argument("--duration", type=float, default=5.0,
@@ -334,16 +354,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="FILE.mp4")
     p.set_defaults(func=cmd_render)
 
-    p = sub.add_parser("bench", help="speed, as ratios measured in one run")
+    p = sub.add_parser("bench", parents=[common], help="speed, as ratios measured in one run")
     add_system_file(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench)
 
-    p = sub.add_parser("errata", help="printed thesis equations that do not hold")
+    p = sub.add_parser("errata", parents=[common], help="printed thesis equations that do not hold")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_errata)
 
-    p = sub.add_parser("report", help="the main job: every check, with a summary and figures")
+    p = sub.add_parser("report", parents=[common], help="the main job: every check, with a summary and figures")
     p.add_argument("--out", default="report", metavar="DIR")
     p.add_argument("--states", type=int, default=100)
     p.set_defaults(func=cmd_report)
@@ -356,15 +376,27 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse's own usage errors are bad input too
         return EXIT_BAD_INPUT if exc.code else EXIT_OK
+    P.set_quiet(args.quiet)
     try:
-        load_system_files(getattr(args, "system_file", None))
-        return args.func(args)
-    except BadInput as exc:
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", E.AccuracyWarning)
+            warnings.showwarning = _one_line_warning
+            load_system_files(getattr(args, "system_file", None))
+            return args.func(args)
+    except (BadInput, E.InputError) as exc:
         print(f"morphval: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("morphval: interrupted", file=sys.stderr)
         return EXIT_FAILED
+    except Exception as exc:  # noqa: BLE001 - the boundary: a bug, said as one
+        print(f"morphval: internal error (a bug in morphval, please report it): "
+              f"{type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"morphval: warning: {message}", file=sys.stderr)
 
 
 if __name__ == "__main__":

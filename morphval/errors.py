@@ -118,3 +118,20 @@ def output_dir(name: str, path) -> str:
     if not os.access(probe, os.W_OK) or probe.startswith(("/proc", "/sys")):
         raise InputError(name, f"{probe} is not writable")
     return path
+
+
+def jsonable(obj):
+    """``obj`` with every non-finite float (NaN, inf) replaced by None: JSON has neither."""
+    if isinstance(obj, dict):
+        return {k: jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj

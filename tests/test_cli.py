@@ -83,7 +83,7 @@ def test_study_json_contract(capsys, tmp_path):
     assert {"original", "target", "parameter", "family", "points", "fitted_order",
             "expected_order", "large_enough"} <= set(doc)
     assert {"value", "open_loop_error", "closed_loop_error", "stabilized"} <= set(doc["points"][0])
-    assert set(doc["large_enough"]) == {"tolerance", "value"}
+    assert {"tolerance", "value"} <= set(doc["large_enough"])
     assert (tmp_path / "ball_arc_fixed.png").exists()
 
 

@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..sim.plant import MujocoPlant
+from ..errors import InputError
 from ..systems import System, lookup, morphing
 
 #: default sweep: P = reference * 10^1 ... 10^4, three decades
@@ -66,7 +67,7 @@ def _accelerations(system: System, engine: str):
     if engine == "analytic":
         return system.equations("dimensionless").accelerations
     if engine != "mujoco":
-        raise ValueError(f"engine must be analytic or mujoco, got {engine!r}")
+        raise InputError("engine", f"must be analytic or mujoco, got {engine!r}")
     plant, sc = MujocoPlant(system), system.scaling()
 
     def accelerations(qn, qnd, un):
@@ -97,7 +98,7 @@ def convergence(name: str, *, family: str | None = None, values=None, engine: st
     """The vector-field error of the morph of ``name`` over ``values`` of its growth parameter."""
     cls = lookup(name)
     if cls.target is None:
-        raise ValueError(f"{name} does not morph; morphing systems: {', '.join(morphing())}")
+        raise InputError("system", f"{name} does not morph; morphing systems: {', '.join(morphing())}")
     system = base or cls()
     growth = system.growth_family(family)
     values = default_values(system) if values is None else list(values)

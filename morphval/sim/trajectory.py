@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError, jsonable, output_file
 from ..systems import System
 
 
@@ -92,7 +93,7 @@ class Trajectory:
         if self.form == "morphed":
             return self._with(self.model_system, "dimensionless", self.t, self.q, self.qd, self.u)
         if self.system.target is None:
-            raise ValueError(f"{self.system.name} does not morph: it has no target")
+            raise InputError("form", f"{self.system.name} does not morph: it has no target")
         run = self
         if self.form == "full":
             sc = self.system.scaling()
@@ -115,13 +116,12 @@ class Trajectory:
 
     def save(self, path: str) -> None:
         """CSV (one row per sample, named columns) or NPZ, by the file's suffix."""
-        if path.endswith(".npz"):
+        path = output_file("trajectory file", path, (".csv", ".npz"))
+        if path.lower().endswith(".npz"):
             np.savez(path, t=self.t, q=self.q, qd=self.qd, u=self.u,
-                     meta=json.dumps({k: v for k, v in self.asdict().items()
-                                      if k not in ("t", "q", "qd", "u")}))
+                     meta=json.dumps(jsonable({k: v for k, v in self.asdict().items()
+                                               if k not in ("t", "q", "qd", "u")})))
             return
-        if not path.endswith(".csv"):
-            raise ValueError(f"trajectory file must end in .csv or .npz, got {path!r}")
         header = (["t"] + list(self.coordinates) + [c + "_dot" for c in self.coordinates]
                   + list(self.inputs))
         with open(path, "w", newline="") as f:

@@ -16,6 +16,7 @@ import math
 import controllers
 
 from ..sim.simulate import simulate
+from ..errors import InputError
 from ..sim.trajectory import Trajectory
 from ..systems import System
 
@@ -48,8 +49,7 @@ def run_pair(base: System, value: float | None, family: str | None, q0, qd0, dur
     family = base.family(family)
     if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value)
                                   and value > 0):
-        raise ValueError(f"value of {base.growth_parameter} must be positive and finite, "
-                         f"got {value!r}")
+        raise InputError(f"value of {base.growth_parameter}", f"must be positive and finite, got {value!r}")
     original = base if value is None else base.grow(float(value), family)
     laws = held_laws(controller, base, original, family) if closed_loop else (None, None)
     return (run_original(original, q0, qd0, duration, laws[0]),

@@ -18,6 +18,7 @@ import pkgutil
 import sys
 
 from .base import FORMS, Framing, GrowthFamily, ParameterError, System
+from ..errors import InputError
 
 #: name -> System subclass: the package's systems in thesis order, then loaded ones
 SYSTEMS: dict[str, type[System]] = {}
@@ -26,10 +27,10 @@ SYSTEMS: dict[str, type[System]] = {}
 def register(cls: type[System]) -> type[System]:
     """Make ``cls`` known by its name (its target too); returns it, so it can decorate."""
     if not (inspect.isclass(cls) and issubclass(cls, System) and cls.name):
-        raise ValueError(f"{cls!r} is not a System subclass with a name")
+        raise InputError("system", f"{cls!r} is not a System subclass with a name")
     known = SYSTEMS.get(cls.name)
     if known is not None and known is not cls and known.__module__ != cls.__module__:
-        raise ValueError(f"system name {cls.name!r} is taken by {known.__module__}.{known.__name__}")
+        raise InputError("system", f"the name {cls.name!r} is taken by {known.__module__}.{known.__name__}")
     SYSTEMS[cls.name] = cls
     if cls.target is not None and cls.target.name not in SYSTEMS:
         register(cls.target)
@@ -60,7 +61,7 @@ def load_file(path: str) -> list[type[System]]:
     """
     path = os.fspath(path)
     if not (path.endswith(".py") and os.path.isfile(path)):
-        raise ValueError(f"system file must be an existing .py file, got {path!r}")
+        raise InputError("--system-file", f"must be an existing .py file, got {path!r}")
     name = "morphval_user_" + os.path.splitext(os.path.basename(os.path.abspath(path)))[0]
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
@@ -68,7 +69,7 @@ def load_file(path: str) -> list[type[System]]:
     spec.loader.exec_module(module)
     found = systems_in(module)
     if not found:
-        raise ValueError(f"system file {path} defines no System subclass with a name")
+        raise InputError("--system-file", f"{path} defines no System subclass with a name")
     for cls in found:
         register(cls)
     return found
@@ -80,7 +81,7 @@ def lookup(name: str) -> type[System]:
         return SYSTEMS[name]
     close = difflib.get_close_matches(str(name), SYSTEMS, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
-    raise ValueError(f"unknown system {name!r}{hint} (known: {', '.join(SYSTEMS)})")
+    raise InputError("system", f"unknown system {name!r}{hint} (known: {', '.join(SYSTEMS)})")
 
 
 def get(name: str, **params) -> System:

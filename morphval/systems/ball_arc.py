@@ -231,8 +231,7 @@ class BallArc(System):
         theta - phi + spin is eq 3.2.16. ``contact``: the ball is free in the
         plane and rolls on a cylinder of radius R by friction.
         """
-        if variant not in self.variants:
-            raise ValueError(f"variant of {self.name} must be joint or contact, got {variant!r}")
+        self.check_variant(variant)
         p = self.params
         root = mu.new_model(f"{self.name}_{variant}", p.g)
         s = (0, 0, -(p.R - p.H))

@@ -175,8 +175,7 @@ class BallBeam(System):
         relative to the beam). ``contact``: the ball is free in the plane
         (``ball_x``, ``ball_z``, ``ball_spin``) and rolls on a box by friction.
         """
-        if variant not in self.variants:
-            raise ValueError(f"variant of {self.name} must be joint or contact, got {variant!r}")
+        self.check_variant(variant)
         p = self.params
         root = mu.new_model(f"{self.name}_{variant}", p.g)
         half_len, half_thick = self.track_half_length, 0.005

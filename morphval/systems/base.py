@@ -36,7 +36,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import InputError, vector
+from ..errors import InputError, choice, vector
 
 FORMS = ("full", "dimensionless", "morphed")
 #: every nonzero parameter's magnitude in SI units: beyond these, products such as
@@ -379,9 +379,13 @@ class System:
 
     def check_form(self, form: str) -> None:
         if form not in FORMS:
-            raise ValueError(f"form must be one of {', '.join(FORMS)}, got {form!r}")
+            choice("form", form, FORMS)
         if form == "morphed" and self.target is None:
-            raise ValueError(f"{self.name} does not morph; forms: full, dimensionless")
+            raise InputError("form", f"{self.name} does not morph; forms: full, dimensionless")
+
+    def check_variant(self, variant: str) -> None:
+        """An InputError unless ``variant`` is one of this system's model variants."""
+        choice(f"variant of {self.name}", variant, self.variants)
 
     def form_coordinates(self, form: str) -> tuple[str, ...]:
         """The coordinates of ``form``: the morphed form's are the target's dimensionless ones."""
@@ -464,14 +468,13 @@ class System:
     def growth_family(self, family: str | None = None) -> GrowthFamily:
         """The growth family ``family`` (default: the first)."""
         if not self.families:
-            raise ValueError(f"{self.name} does not morph")
+            raise InputError("family", f"{self.name} does not morph")
         if family is None:
             return self.families[0]
         for f in self.families:
             if f.name == family:
                 return f
-        raise ValueError(f"family of {self.name} must be one of "
-                         f"{', '.join(f.name for f in self.families)}, got {family!r}")
+        choice(f"family of {self.name}", family, self.family_names())
 
     @classmethod
     def family_names(cls) -> tuple[str, ...]:
@@ -512,7 +515,7 @@ class System:
     def _signed(self, x, coords):
         x = np.asarray(x, float)
         if x.shape[-1:] != (len(coords),):
-            raise ValueError(f"a state of {self.name} in these coordinates needs "
+            raise InputError("state", f"a state of {self.name} in these coordinates needs "
                              f"{len(coords)} coordinates {coords}, got shape {x.shape}")
         return np.array(self.target_signs, float) * x
 

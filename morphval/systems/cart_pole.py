@@ -124,8 +124,7 @@ class CartPole(System):
         theta turns clockwise in the thesis's figure (bob toward +x for
         theta > 0), so its hinge axis is +y.
         """
-        if variant not in self.variants:
-            raise ValueError(f"variant of {self.name} must be joint, got {variant!r}")
+        self.check_variant(variant)
         p = self.params
         root = mu.new_model(f"{self.name}_{variant}", p.g)
         root.worldbody.add("geom", name="floor", type="plane", size=(5, 2, 0.1),

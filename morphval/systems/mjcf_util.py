@@ -110,6 +110,17 @@ def point_mass(body, pos, mass: float, length: float) -> None:
 
 
 def point_inertia(mass: float, length: float) -> float:
+    """The point mass's legal inertia; warns where the floor would cost the cross-check's
+    1e-9 (m L^2 below POINT_INERTIA_MIN / 1e-9 = 1e-5 kg m^2)."""
+    if POINT_INERTIA_MIN > 1e-9 * mass * length ** 2:
+        import warnings
+
+        from ..errors import AccuracyWarning
+
+        warnings.warn(f"a point mass of {mass:g} kg at {length:g} m (m L^2 = {mass * length ** 2:.3g} "
+                      f"kg m^2) carries MuJoCo's inertia floor of {POINT_INERTIA_MIN:g} kg m^2, more "
+                      "than 1e-9 of its inertia: the cross-check's bar cannot hold for it",
+                      AccuracyWarning, stacklevel=2)
     return max(POINT_INERTIA_REL * mass * length ** 2, POINT_INERTIA_MIN)
 
 
@@ -131,7 +142,14 @@ def motor(root, name: str, joint) -> None:
 
 
 def compile_model(root):
-    """The MjModel of a PyMJCF root."""
+    """The MjModel of a PyMJCF root; a model MuJoCo rejects is bad input, named."""
     import mujoco
 
-    return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+    from ..errors import InputError
+
+    try:
+        return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+    except ValueError as exc:  # MuJoCo's compiler names the element at fault
+        raise InputError(f"model {root.model}", f"MuJoCo rejects it: {str(exc).strip()} (a mass "
+                         "or inertia below MuJoCo's minimum of 1e-15, or a body placed "
+                         "impossibly: check the parameters that set it)") from None

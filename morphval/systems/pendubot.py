@@ -117,8 +117,7 @@ class Pendubot(PlanarArm):
     # ---- MuJoCo model -------------------------------------------------------
     def mjcf(self, variant="joint"):
         """Shoulder at the origin, link 1 hanging down at q1 = 0; motor on q1."""
-        if variant not in self.variants:
-            raise ValueError(f"variant of {self.name} must be joint, got {variant!r}")
+        self.check_variant(variant)
         p = self.params
         root = mu.new_model(f"{self.name}_{variant}", p.g)
         q1, _ = self.build_arm(root)

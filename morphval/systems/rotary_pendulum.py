@@ -188,8 +188,7 @@ class RotaryPendulum(System):
         The theta hinge's axis is minus the arm's direction, so that theta > 0
         tilts the bob toward increasing phi, as the T of eq 4.2.1 has it.
         """
-        if variant not in self.variants:
-            raise ValueError(f"variant of {self.name} must be joint, got {variant!r}")
+        self.check_variant(variant)
         p = self.params
         root = mu.new_model(f"{self.name}_{variant}", p.g)
         root.worldbody.add("geom", name="floor", type="plane", size=(2 * p.R + 1, 2 * p.R + 1, 0.1),

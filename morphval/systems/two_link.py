@@ -121,8 +121,7 @@ class TwoLink(PlanarArm):
     # ---- MuJoCo model -------------------------------------------------------
     def mjcf(self, variant="joint"):
         """Shoulder at the origin, link 1 along +x at q1 = 0; motors on q1 and q2."""
-        if variant not in self.variants:
-            raise ValueError(f"variant of {self.name} must be joint, got {variant!r}")
+        self.check_variant(variant)
         p = self.params
         root = mu.new_model(f"{self.name}_{variant}", p.g)
         q1, q2 = self.build_arm(root)
