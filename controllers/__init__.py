@@ -51,7 +51,7 @@ def make(name: str | None, system, form: str = "full", gains=None, **options) ->
     for the two-link arm's). The returned law's ``name`` is the name it was
     built by, so a trajectory always says which law ran.
     """
-    name = name or system.default_controller
+    name = system.default_controller if name is None else name
     if name is None:
         raise InputError("controller", f"{system.name} has no default control law; known: "
                          f"{', '.join(available(system.name)) or 'none'}")

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from morphval.errors import InputError, real
+from morphval.errors import GAIN_MAGNITUDE, InputError, real
 from morphval.systems.base import System
 
 from . import register
@@ -54,7 +54,8 @@ class CLGains:
 
     def __post_init__(self):
         for name in ("kappa", "epsilon", "xi", "c"):
-            object.__setattr__(self, name, real(f"gains.{name}", getattr(self, name)))
+            object.__setattr__(self, name, real(f"gains.{name}", getattr(self, name),
+                                                lo=-GAIN_MAGNITUDE, hi=GAIN_MAGNITUDE))
         if self.xi == 0:
             raise InputError("gains.xi", "must be nonzero (eqs 4.1.16-4.1.17 divide by it), got 0")
 

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from morphval.errors import InputError, real
+from morphval.errors import GAIN_MAGNITUDE, InputError, real
 
 from . import register
 from .base import Controller, ControllerSingularity, guard
@@ -94,7 +94,8 @@ class IdaPbcGainsN:
 def _check_gains(gains) -> None:
     """Finite gains, k nonzero (V_d divides by it, eq 5.2.3)."""
     for f in dataclasses.fields(gains):
-        object.__setattr__(gains, f.name, real(f"gains.{f.name}", getattr(gains, f.name)))
+        object.__setattr__(gains, f.name, real(f"gains.{f.name}", getattr(gains, f.name),
+                                               lo=-GAIN_MAGNITUDE, hi=GAIN_MAGNITUDE))
     if gains.k == 0:
         raise InputError("gains.k", "must be nonzero (V_d of eq 5.2.3 divides by it), got 0")
 

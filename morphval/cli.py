@@ -167,7 +167,7 @@ def cmd_simulate(args) -> int:
     system.check_form(args.form)
     q0, qd0 = parse_initial(system, args.form, args.ic)
     controller = (controllers.make(args.controller, system, args.form)
-                  if args.controller else None)
+                  if args.controller is not None else None)
     traj = simulate(system, form=args.form, engine=args.engine, variant=args.variant,
                     controller=controller, q0=q0, qd0=qd0, duration=args.duration)
     if args.out:
@@ -241,12 +241,13 @@ def cmd_render(args) -> int:
             value = getattr(system.params, system.growth_parameter)
             original, target = pair.run_pair(type(system)(), value, args.family, q0, qd0,
                                              args.duration, controller=args.controller,
-                                             closed_loop=bool(args.controller))
+                                             closed_loop=args.controller is not None)
             info = replay.render_side_by_side(original, target, args.output)
             runs = (original, target)
         else:
             q0, qd0 = parse_initial(system, "full", args.ic)
-            ctrl = controllers.make(args.controller, system, "full") if args.controller else None
+            ctrl = (controllers.make(args.controller, system, "full")
+                    if args.controller is not None else None)
             traj = simulate(system, controller=ctrl, q0=q0, qd0=qd0, duration=args.duration,
                             variant=args.variant)
             info = replay.render_trajectory(traj, args.output, variant=args.variant)
@@ -338,7 +339,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--values", metavar="V,V,...", help="growth values [m] (default: 3 decades)")
     p.add_argument("--out", default="study", metavar="DIR")
     p.add_argument("--tolerance", type=float, default=1e-2, help="for the large-enough value")
-    p.add_argument("--workers", type=int, default=2, help="processes (default: both cores)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="processes (default: up to two, at most the CPUs)")
     p.add_argument("--open-loop-only", action="store_true")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_study)

@@ -17,6 +17,10 @@ import os
 import numpy as np
 
 
+#: a control gain's magnitude at most: beyond it the laws' products overflow
+GAIN_MAGNITUDE = 1e9
+
+
 class InputError(ValueError):
     """Bad input: the message names the argument, what is allowed and what came."""
 
@@ -98,7 +102,7 @@ def output_file(name: str, path, suffixes) -> str:
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise InputError(name, f"folder {folder} does not exist")
-    if not os.access(folder, os.W_OK):
+    if not _writable(folder):
         raise InputError(name, f"folder {folder} is not writable")
     if os.path.isdir(path):
         raise InputError(name, f"{path} is a folder")
@@ -115,9 +119,21 @@ def output_dir(name: str, path) -> str:
         probe = os.path.dirname(probe)
     if not os.path.isdir(probe):
         raise InputError(name, f"{probe} is not a folder")
-    if not os.access(probe, os.W_OK) or probe.startswith(("/proc", "/sys")):
+    if not _writable(probe):
         raise InputError(name, f"{probe} is not writable")
     return path
+
+
+def _writable(folder: str) -> bool:
+    """Whether a file can be made in ``folder`` (tried: permissions alone lie for root
+    and for /proc)."""
+    import tempfile
+
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".morphval-probe-"):
+            return True
+    except OSError:
+        return False
 
 
 def jsonable(obj):

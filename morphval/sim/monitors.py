@@ -51,6 +51,9 @@ SLIP_SPEED = 1e-3
 #: this fraction of its radius (``mj_geomDistance``; at rest the soft contact's
 #: penetration is ~1e-6 R_o)
 CONTACT_GAP = 0.01
+#: a denominator below this fraction of its starting size, where the integrator
+#: stalls, is the law's singularity (the thesis's laws start at O(1) of it)
+NEAR_SINGULAR = 1e-3
 #: step for the numerical derivatives of the ball centre c(q) (q is O(1) rad or m)
 _H1, _H2 = 1e-6, 1e-4
 
@@ -174,7 +177,22 @@ class Monitors:
                 if s != self._signs[name]:
                     self._fail(t, "diverged", "singular_law",
                                f"control law singular: {name} changed sign (through zero)")
-        self._signs = signs
+        else:
+            self._scale = {k: abs(v) for k, v in values.items()}
+        self._signs, self._last = signs, (t, values)
+
+    def singular_cause(self) -> str | None:
+        """Where a rollout stopped without a sign change (an integrator stalling as the
+        denominator closes in on zero): the law's singularity, if a denominator has
+        fallen below ``NEAR_SINGULAR`` of its starting size, else None."""
+        if self._signs is None:
+            return None
+        t, values = self._last
+        for name, v in values.items():
+            if abs(v) < NEAR_SINGULAR * self._scale[name]:
+                self.first["singular_law"] = float(t)
+                return f"control law singular: {name} = {v:.3g} closing in on zero at t = {t:.6g}"
+        return None
 
 
 class _Energy:

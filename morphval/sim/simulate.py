@@ -30,6 +30,7 @@ trajectory keeps everything up to that time, with the time and the cause, and
 """
 from __future__ import annotations
 
+import contextlib
 import math
 
 import mujoco
@@ -110,7 +111,7 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
     if plant is not None and type(plant) is not type(system):
         raise E.InputError("plant", f"must be a {type(system).__name__} like the system, "
                            f"got {type(plant).__name__}")
-    state_limit = E.real("state_limit", state_limit, lo=0, lo_open=True)
+    state_limit = E.real("state_limit", state_limit, lo=0, hi=1e12, lo_open=True)
     coords = system.form_coordinates(form)
     q0 = np.zeros(len(coords)) if q0 is None else E.vector("q0", q0, len(coords), limit=state_limit)
     qd0 = (np.zeros(len(coords)) if qd0 is None
@@ -121,7 +122,8 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
             raise E.InputError("variant", "the analytic engine has only the joint variant")
         rtol = E.real("rtol", rtol, lo=1e-14, hi=1e-2)
         atol = E.real("atol", atol, lo=1e-300, hi=1.0)
-        sample = E.real("sample", sample or min(duration / 100, 1e-2), lo=0, lo_open=True)
+        sample = (min(duration / 100, 1e-2) if sample is None
+                  else E.real("sample", sample, lo=0, hi=duration, lo_open=True))
         _check_steps(duration / sample, "duration / sample")
         run = _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
                        rtol, atol, state_limit)
@@ -192,6 +194,7 @@ def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
     def rhs(t, y):
         q, qd = y[:n], y[n:]
         try:
+            monitors.check_law(t, q, qd)  # at every stage: the solver stalls at the pole
             return np.concatenate([qd, field(q, qd, inputs(t, q, qd))])
         except (Diverged, ControllerSingularity, np.linalg.LinAlgError):
             failed_at.append(float(t))
@@ -201,7 +204,6 @@ def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
         """Check the sample at t, then record it."""
         q, qd = y[:n], y[n:]
         _check_state(t, q, qd, limit)
-        monitors.check_law(t, q, qd)
         u = inputs(t, q, qd)
         monitors.check(t, *to_dimensional(q, qd, u))
         ts.append(t), ys.append(y), us.append(u)
@@ -225,7 +227,10 @@ def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
         status, at, cause = stop.status, monitors.first[stop.monitor], stop.cause
     except (Diverged, ControllerSingularity, np.linalg.LinAlgError) as exc:
         # the time of the failing evaluation: within one sample after the last kept one
-        status, at, cause = "diverged", (failed_at[0] if failed_at else float(ts[-1] if ts else 0)), str(exc)
+        status, at = "diverged", failed_at[0] if failed_at else float(ts[-1] if ts else 0)
+        cause = monitors.singular_cause() or str(exc)
+        if monitors.first.get("singular_law") is not None:
+            at = monitors.first["singular_law"]
     y = np.array(ys).reshape(len(ys), 2 * n)
     return dict(t=np.array(ts), q=y[:, :n], qd=y[:, n:], u=np.array(us).reshape(len(ts), m),
                 status=status, diverged_at=at, cause=cause, monitors=monitors.first)
@@ -273,8 +278,27 @@ class _MujocoRun:
         return u_form if self.scaling is None else self.scaling.input_back(u_form)
 
 
+@contextlib.contextmanager
+def _mujoco_warnings_as_results():
+    """MuJoCo's warnings are read off ``data.warning`` and reported as the run's status;
+    its own log line ("The simulation is unstable") would only repeat them on stderr."""
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda message: None)
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
 def _run_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
                 integrator, family, limit, plant):
+    with _mujoco_warnings_as_results():
+        return _step_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
+                            integrator, family, limit, plant)
+
+
+def _step_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
+                 integrator, family, limit, plant):
     run = _MujocoRun(system, form, variant, timestep, integrator, family, plant)
     model, data = run.model, run.data
     monitors = Monitors(run.plant_system, "mujoco", variant, controller,

@@ -39,10 +39,13 @@ import numpy as np
 from ..errors import InputError, choice, vector
 
 FORMS = ("full", "dimensionless", "morphed")
-#: every nonzero parameter's magnitude in SI units: beyond these, products such as
-#: m L^2 leave the range in which MuJoCo compiles (mjMINVAL = 1e-15) or the suite's
-#: 1e-9 cross-check can hold, and squares of 1e200 overflow
-PARAM_MAGNITUDE = (1e-9, 1e9)
+#: every nonzero parameter's magnitude in SI units: below 1e-9, products such as
+#: m L^2 leave the range in which MuJoCo compiles (mjMINVAL = 1e-15); above 1e15
+#: (a uniform rod 1e6 m long has I1 ~ 1e12 kg m^2) squares head for overflow
+PARAM_MAGNITUDE = (1e-9, 1e15)
+#: states and inputs given to ``Equations.accelerations``: beyond this the squared
+#: rates overflow the equations' products into inf (1e12 squared is far from it)
+STATE_MAGNITUDE = 1e12
 _SUFFIX = {"full": "", "dimensionless": "_n", "morphed": "_m"}
 
 
@@ -247,13 +250,16 @@ class Equations:
 
     def accelerations(self, q, qd, u):
         """Forward dynamics q'' = M^-1 (B u - C q' - G); q, q' of n and u of m finite
-        numbers (checked; the rollouts call ``accelerations_of`` unchecked)."""
+        numbers of magnitude at most STATE_MAGNITUDE (checked; the rollouts call
+        ``accelerations_of`` unchecked)."""
         if self.xp.name == "sympy":
             rhs = self.input_matrix() @ self.xp.vector(list(u)) - self.bias(q, qd)
             return self.mass_matrix(q).LUsolve(rhs)
         n = len(self.coordinates)
         m = np.shape(self._input(self.p, NUMPY))[1]
-        return self.accelerations_of(vector("q", q, n), vector("qd", qd, n), vector("u", u, m))
+        return self.accelerations_of(vector("q", q, n, limit=STATE_MAGNITUDE),
+                                     vector("qd", qd, n, limit=STATE_MAGNITUDE),
+                                     vector("u", u, m, limit=STATE_MAGNITUDE))
 
     def accelerations_of(self, q, qd, u):
         """``accelerations`` without the argument checks (numpy arrays of the right shape)."""
