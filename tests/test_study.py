@@ -80,3 +80,126 @@ def test_killed_study_resumes_and_loses_nothing(tmp_path):
     assert resumed["points"] == fresh["points"]
     with open(os.path.join(out, "rotary_pendulum_fixed.json")) as f:
         assert json.load(f)["points"] == fresh["points"]
+
+
+# ---- verdicts that never lie --------------------------------------------------
+def test_numbers_are_those_of_before_the_per_run_status(tmp_path):
+    """The robustness and status keys changed no number (these are the study's values
+    from before them, on this suite's MuJoCo)."""
+    doc = ST.study("rotary_pendulum", values=[1.0, 10.0], out=str(tmp_path), closed_loop=False,
+                   workers=2)
+    errors = [p["open_loop_error"] for p in doc["points"]]
+    assert errors == [pytest.approx(0.00011078662444330423, rel=1e-12, abs=0),
+                      pytest.approx(1.1099765692135222e-06, rel=1e-12, abs=0)]
+    assert [list(p) for p in doc["points"]] == [list(ST.POINT_KEYS)] * 2
+    assert all(p["open_loop_status"] == "ok" and p["closed_loop_status"] is None
+               for p in doc["points"])
+
+
+def _points(errors):
+    return [{"value": float(v), "open_loop_error": e} for v, e in zip([1, 3, 10, 30, 100], errors)]
+
+
+@pytest.mark.parametrize("errors,value,bound", [
+    ([1e-3, 1e-4, 1e-5, 1e-6, 1e-7], 1.0, "at_most_first"),
+    ([0.5, 0.1, 1e-3, 1e-4, 1e-5], 10.0, "between_values"),
+    ([0.5, 1e-3, 0.2, 1e-4, 1e-5], 30.0, "between_values"),  # 3 passes, 10 fails: not 3
+    ([0.5, 1e-3, 1e-4, 1e-5, None], None, "not_reached"),  # the largest diverged
+    ([0.5, 1e-3, 1e-4, 1e-5, 0.2], None, "not_reached"),
+    ([1e-3, None, 1e-4, 1e-5, 1e-6], 10.0, "between_values"),
+])
+def test_large_enough_is_the_smallest_value_past_which_every_value_passes(errors, value, bound):
+    assert ST.large_enough(_points(errors), 1e-2) == {"tolerance": 1e-2, "value": value,
+                                                       "bound": bound}
+
+
+def test_large_enough_says_at_most_the_first_value_when_it_already_passes(tmp_path):
+    doc = ST.study("ball_arc", values=[20.0, 200.0], out=str(tmp_path), closed_loop=False,
+                   workers=1)
+    assert doc["large_enough"] == {"tolerance": 1e-2, "value": 20.0, "bound": "at_most_first"}
+    assert doc["parameter_unit"] == "m"
+    assert "R \u2264 20 m" in ST.table(doc) and "R \u2264 20 m" in ST.summary_table([doc])
+    doc = ST.study("ball_arc", values=[2.0, 20.0], out=str(tmp_path), closed_loop=False, workers=1)
+    assert doc["large_enough"]["bound"] == "between_values" and "R = 20 m" in ST.table(doc)
+
+
+def test_tables_and_plot_of_a_document_of_before_the_per_run_status(tmp_path):
+    """Documents written before the per-run status still read (no number is invented)."""
+    old = {"original": "pendubot", "target": "cart_pole", "parameter": "L1", "family": "tip",
+           "points": [{"value": 1e3, "open_loop_error": 1e-3, "final_state_error": 1e-3,
+                       "closed_loop_error": None, "stabilized": False, "status": "diverged",
+                       "cause": "x"},
+                      {"value": 1e4, "open_loop_error": None, "final_state_error": None,
+                       "closed_loop_error": None, "stabilized": None, "status": "diverged",
+                       "cause": "y"}],
+           "fitted_order": float("nan"), "expected_order": 1,
+           "large_enough": {"tolerance": 1e-2, "value": None}}
+    text = ST.table(old)
+    assert text.count("diverged") >= 2 and "not reached" in text
+    assert "1 diverged" in ST.summary_table([old])
+    ST.plot(old, str(tmp_path / "old.png"))
+
+
+@pytest.mark.parametrize("kwargs,name", [
+    (dict(original="nope"), "original"),
+    (dict(original="cart_pole"), "original"),
+    (dict(family="nope"), "family"),
+    (dict(values=[1.0]), "values"),
+    (dict(values=[1.0, 1]), "values"),
+    (dict(values="1,2"), "values"),
+    (dict(values=[0.0, 1.0]), "values[0]"),
+    (dict(values=[1.0, -2.0]), "values[1]"),
+    (dict(values=[1.0, float("nan")]), "values[1]"),
+    (dict(values=[1.0, float("inf")]), "values[1]"),
+    (dict(values=[1.0, "2"]), "values[1]"),
+    (dict(values=[True, 2.0]), "values[0]"),
+    (dict(values=[1e-12, 1.0]), "values[0]"),
+    (dict(tolerance=0.0), "tolerance"),
+    (dict(tolerance=float("inf")), "tolerance"),
+    (dict(tolerance="0.1"), "tolerance"),
+    (dict(out=""), "out"),
+    (dict(out="/proc/nope/study"), "out"),
+    (dict(q0=[0.1]), "q0"),
+    (dict(qd0=[0.0, float("nan")]), "qd0"),
+    (dict(workers=0), "workers"),
+    (dict(workers=(os.cpu_count() or 1) + 1), "workers"),
+    (dict(workers=1.5), "workers"),
+    (dict(workers=True), "workers"),
+    (dict(closed_horizon=0.0), "closed_horizon"),
+    (dict(closed_horizon=float("inf")), "closed_horizon"),
+    (dict(closed_loop="yes"), "closed_loop"),
+    (dict(progress=5), "progress"),
+])
+def test_every_argument_is_checked_before_any_work(kwargs, name, tmp_path):
+    from morphval.errors import InputError
+
+    out = tmp_path / "never"
+    args = {"original": "rotary_pendulum", "values": [1.0, 10.0], "out": str(out), **kwargs}
+    with pytest.raises(InputError) as info:
+        ST.study(args.pop("original"), **args)
+    assert info.value.name == name
+    assert not out.exists()
+
+
+def test_a_bar_counts_the_points_on_disk_and_computed(tmp_path, monkeypatch):
+    bars = []
+
+    class Bar:
+        def __init__(self, total=None, desc="", unit="it", **kwargs):
+            self.total, self.unit, self.n = total, unit, 0
+            bars.append(self)
+
+        def update(self, n=1):
+            self.n += n
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+    monkeypatch.setattr(ST.progress_bars, "bar", Bar)
+    values = [1.0, 3.0, 10.0]
+    ST.study("rotary_pendulum", values=values[:2], out=str(tmp_path), closed_loop=False, workers=1)
+    ST.study("rotary_pendulum", values=values, out=str(tmp_path), closed_loop=False, workers=2)
+    assert [(b.total, b.n, b.unit) for b in bars] == [(2, 2, "point"), (3, 3, "point")]
