@@ -4,17 +4,20 @@
     <flag autoreset="disable"/>
   </option>
   <visual>
-    <quality offsamples="0"/>
+    <quality shadowsize="0" offsamples="0"/>
+    <headlight ambient="0.34999999999999998 0.34999999999999998 0.34999999999999998" diffuse="0.45000000000000001 0.45000000000000001 0.45000000000000001" specular="0.10000000000000001 0.10000000000000001 0.10000000000000001"/>
+    <rgba haze="0.71999999999999997 0.80000000000000004 0.88 1"/>
   </visual>
   <default>
     <default class="/"/>
   </default>
   <asset>
-    <texture name="grid" class="/" type="2d" builtin="checker" rgb1="0.20000000000000001 0.29999999999999999 0.40000000000000002" rgb2="0.10000000000000001 0.20000000000000001 0.29999999999999999" width="64" height="64"/>
-    <material name="grid" class="/" texture="grid" texrepeat="8 8"/>
+    <texture name="sky" class="/" type="skybox" builtin="gradient" rgb1="0.22 0.35999999999999999 0.56000000000000005" rgb2="0.71999999999999997 0.80000000000000004 0.88" width="256" height="1536"/>
+    <texture name="grid" class="/" type="2d" builtin="checker" rgb1="0.56000000000000005 0.56000000000000005 0.53000000000000003" rgb2="0.44 0.44 0.41999999999999998" mark="edge" markrgb="0.35999999999999999 0.35999999999999999 0.34000000000000002" width="64" height="64"/>
+    <material name="grid" class="/" texture="grid" texrepeat="8 8" reflectance="0"/>
   </asset>
   <worldbody>
-    <light name="sun" class="/" directional="true" castshadow="false" pos="0 -2 4" dir="0 0.5 -1"/>
+    <light name="sun" class="/" directional="true" castshadow="false" pos="0 -2 4" dir="0.29999999999999999 0.59999999999999998 -1" ambient="0.050000000000000003 0.050000000000000003 0.050000000000000003" diffuse="0.55000000000000004 0.55000000000000004 0.52000000000000002" specular="0.14999999999999999 0.14999999999999999 0.14999999999999999"/>
     <body name="link1">
       <joint name="q1" class="/" type="hinge" axis="0 -1 0"/>
       <inertial pos="0 0 -1" mass="2" diaginertia="0.66700000000000004 0.66700000000000004 0.66700000000000004"/>

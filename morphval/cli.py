@@ -225,7 +225,7 @@ def cmd_study(args) -> int:
 def cmd_render(args) -> int:
     import controllers
     from .output import replay
-    from .output.camera import RenderUnavailable
+    from .output.camera import RenderUnavailable, check_extent
     from .sim.simulate import simulate
     from .studies import pair
 
@@ -238,19 +238,23 @@ def cmd_render(args) -> int:
                 raise BadInput(f"{system.name} does not morph; --side-by-side needs one of "
                                f"{', '.join(S.morphing())}")
             q0, qd0 = parse_initial(system.target(), "dimensionless", args.ic)
+            check_extent(system)
             value = getattr(system.params, system.growth_parameter)
             original, target = pair.run_pair(type(system)(), value, args.family, q0, qd0,
                                              args.duration, controller=args.controller,
                                              closed_loop=args.controller is not None)
-            info = replay.render_side_by_side(original, target, args.output)
+            info = replay.render_side_by_side(original, target, args.output,
+                                              duration=args.duration)
             runs = (original, target)
         else:
             q0, qd0 = parse_initial(system, "full", args.ic)
+            check_extent(system)
             ctrl = (controllers.make(args.controller, system, "full")
                     if args.controller is not None else None)
             traj = simulate(system, controller=ctrl, q0=q0, qd0=qd0, duration=args.duration,
                             variant=args.variant)
-            info = replay.render_trajectory(traj, args.output, variant=args.variant)
+            info = replay.render_trajectory(traj, args.output, variant=args.variant,
+                                            duration=args.duration)
             runs = (traj,)
     except RenderUnavailable as exc:
         print(f"morphval: error: {exc}", file=sys.stderr)

@@ -26,7 +26,10 @@ class InputError(ValueError):
 
     def __init__(self, name: str, message: str):
         super().__init__(f"{name}: {message}")
-        self.name = name
+        self.name, self.message = name, message
+
+    def __reduce__(self):  # survives a trip back from a worker process
+        return type(self), (self.name, self.message)
 
 
 class AccuracyWarning(UserWarning):

@@ -10,69 +10,151 @@ the figures).
 """
 from __future__ import annotations
 
+import contextlib
 import json
+import logging
 import os
 import time
 
+from . import progress
 from .checks import crosscheck
 
+#: MuJoCo's instability warnings, which dm_control logs through the "absl" logger: a
+#: deliberate divergence's (the pendubot's failing laws), already in the tables as the
+#: run's status and cause. Anything else the logger says still gets through.
+EXPECTED_WARNINGS = ("Nan, Inf or huge value in", "The simulation is unstable")
 
-def plot_convergence(morphs: list[dict], path: str) -> None:
-    """Log-log plot of the vector-field error against the growth parameter."""
+
+class _ExpectedWarnings(logging.Filter):
+    """Drops (and counts) the absl records of MuJoCo's instability warnings."""
+
+    def __init__(self):
+        super().__init__()
+        self.count = 0
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.levelno <= logging.WARNING:
+            message = record.getMessage()
+            if any(text in message for text in EXPECTED_WARNINGS):
+                self.count += 1
+                return False
+        return True
+
+
+@contextlib.contextmanager
+def quiet_expected_warnings(log=None):
+    """Silence MuJoCo's instability warnings (see EXPECTED_WARNINGS) inside the block;
+    afterwards ``log`` one line saying how many were silenced. Processes forked inside
+    the block (the studies' workers) inherit the filter."""
+    quiet = _ExpectedWarnings()
+    logger = logging.getLogger("absl")
+    logger.addFilter(quiet)
+    try:
+        yield quiet
+    finally:
+        logger.removeFilter(quiet)
+        if quiet.count and log is not None:
+            log(f"({quiet.count} MuJoCo instability warnings of deliberately diverging runs "
+                "silenced: each run's status and cause are in the tables)")
+
+
+def convergence_figure(morphs: list[dict]):
+    """Log-log plot of the vector-field error against the growth parameter (a Figure)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     pairs = sorted({m["original"] for m in morphs})
-    fig, axes = plt.subplots(1, len(pairs), figsize=(4 * len(pairs), 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 4.4), squeeze=False,
+                             layout="constrained")
     for ax, name in zip(axes[0], pairs):
         for m in (m for m in morphs if m["original"] == name):
             style = "o-" if m["engine"] == "analytic" else "x--"
             ax.loglog(m["values"], m["errors"], style,
                       label=f"{m['family']}, {m['engine']}: p = {m['order']:.2f}")
         first = next(m for m in morphs if m["original"] == name)
-        ax.set_title(f"{name} -> {first['target']}\n(derived order {first['expected_order']})")
-        ax.set_xlabel(f"{first['parameter']} [m]")
-        ax.set_ylabel("max |qn''(original) - qn''(target)|")
+        ax.set_title(f"{name} -> {first['target']}\n(derived order {first['expected_order']})",
+                     fontsize=10)
+        ax.set_xlabel(f"growth parameter {first['parameter']} [m]")
+        ax.set_ylabel("max |qn''(original) - qn''(target)| [1]\n(dimensionless accelerations)")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.tight_layout()
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1,
+                  frameon=False)
+    return fig
+
+
+def plot_convergence(morphs: list[dict], path: str) -> None:
+    """``convergence_figure`` written to ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig = convergence_figure(morphs)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def plot_scenarios(runs: list[tuple], path: str) -> None:
-    """Each scenario's coordinates against time, in dimensional units."""
+def scenarios_figure(runs: list[tuple]):
+    """Each scenario's coordinates less the goal against time, in dimensional units,
+    with the verdict's settling band (a Figure)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .output.figures import coordinate_units
+    from .studies.verdict import SETTLE_BAND
+
     cols = 4
     rows = (len(runs) + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.8 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols, 3.3 * rows), squeeze=False,
+                             layout="constrained")
     for ax, (scenario, verdict, traj) in zip(axes.flat, runs):
         dim = traj.dimensional()
         t, q = dim.t, dim.q
-        names = (traj.coordinates if traj.form == "full" else
-                 [f"{c} (dim.)" for c in traj.coordinates])
-        for i, name in enumerate(names):
-            ax.plot(t, q[:, i] - scenario.goal[i], label=f"{name} - goal")
-        ax.set_title(f"{scenario.name}\n{'stabilizes' if verdict['stabilized'] else 'fails'} "
-                     f"(thesis: {scenario.thesis_claim})", fontsize=8)
-        ax.set_xlabel("t [s]", fontsize=8)
+        units = coordinate_units(dim.system)
+        for i, name in enumerate(dim.coordinates):
+            ax.plot(t, q[:, i] - scenario.goal[i], lw=1.0, label=f"{name} - goal [{units[i]}]")
+        ax.axhspan(-SETTLE_BAND, SETTLE_BAND, color="0.85", zorder=0,
+                   label=f"+-{SETTLE_BAND:g} band")
+        form = "" if traj.form == "full" else f", {traj.form} run mapped back"
+        stop = "" if traj.status == "ok" else f", {traj.status}"
+        if traj.status != "ok" and traj.diverged_at is not None:
+            at = traj.diverged_at * (1.0 if traj.form == "full" else traj.scaling.gamma)
+            stop += f" at t = {at:.3g} s"
+        ax.set_title(f"{scenario.name}{form}\n{'stabilizes' if verdict['stabilized'] else 'fails'}"
+                     f" (thesis: {scenario.thesis_claim}){stop}", fontsize=8)
+        ax.set_xlabel("time t [s]", fontsize=8)
+        ax.set_ylabel(f"q - q_goal [{', '.join(dict.fromkeys(units))}]", fontsize=8)
+        ax.tick_params(labelsize=8)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=6)
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=3,
+                  frameon=False, handlelength=1.5, columnspacing=1.0)
     for ax in list(axes.flat)[len(runs):]:
         ax.axis("off")
-    fig.tight_layout()
+    return fig
+
+
+def plot_scenarios(runs: list[tuple], path: str) -> None:
+    """``scenarios_figure`` written to ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig = scenarios_figure(runs)
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
-def write_report(out: str, *, states: int = 100, log=print) -> bool:
-    """Run every check, write the report into ``out``; True when all passed."""
+def write_report(out: str, *, states: int = 100, log=progress.note) -> bool:
+    """Run every check, write the report into ``out``; True when all passed.
+
+    The tables go to stdout; ``log`` (default: ``progress.note``, quiet when stderr is
+    not a terminal) gets the stages and per-item lines. MuJoCo's instability warnings
+    of the runs that diverge on purpose are silenced (``quiet_expected_warnings``).
+    """
+    with quiet_expected_warnings(log):
+        return _write_report(out, states, log)
+
+
+def _write_report(out: str, states: int, log) -> bool:
     from .checks import literature
     from .checks.errata import ERRATA
     from .studies import scenarios, study
@@ -87,19 +169,26 @@ def write_report(out: str, *, states: int = 100, log=print) -> bool:
     print(table, flush=True)
     log("proving the errata ...")
     errata = []
-    for e in ERRATA:
-        printed_holds, correct_holds = e.check()
-        errata.append({**e.asdict(), "printed_holds": printed_holds, "correct_holds": correct_holds})
-        log(f"  ({e.equation}) printed {'holds' if printed_holds else 'fails'}, "
-            f"corrected {'holds' if correct_holds else 'FAILS'}")
+    with progress.bar(len(ERRATA), desc="errata", unit="erratum") as bar:
+        for e in ERRATA:
+            printed_holds, correct_holds = e.check()
+            errata.append({**e.asdict(), "printed_holds": printed_holds,
+                           "correct_holds": correct_holds})
+            log(f"  ({e.equation}) printed {'holds' if printed_holds else 'fails'}, "
+                f"corrected {'holds' if correct_holds else 'FAILS'}")
+            bar.update()
     errata_ok = all(not e["printed_holds"] and e["correct_holds"] for e in errata)
     log("running the thesis's scenarios in MuJoCo ...")
     runs = []
-    for scenario in scenarios.all_scenarios():
-        verdict, traj = scenarios.run(scenario)
-        runs.append((scenario, verdict, traj))
-        log(f"  {scenario.name}: {'stabilizes' if verdict['stabilized'] else 'fails'} "
-            f"(thesis: {scenario.thesis_claim})")
+    todo = scenarios.all_scenarios()
+    with progress.bar(len(todo), desc="scenarios", unit="run") as bar:
+        for scenario in todo:
+            bar.set_postfix_str(scenario.name, refresh=False)
+            verdict, traj = scenarios.run(scenario)
+            runs.append((scenario, verdict, traj))
+            log(f"  {scenario.name}: {'stabilizes' if verdict['stabilized'] else 'fails'} "
+                f"(thesis: {scenario.thesis_claim})")
+            bar.update()
     verdicts = [v for _, v, _ in runs]
     s_table = scenarios.table(verdicts)
     print("\n" + s_table, flush=True)
@@ -111,6 +200,7 @@ def write_report(out: str, *, states: int = 100, log=print) -> bool:
         json.dump({"scenarios": verdicts}, f, indent=1)
     with open(os.path.join(out, "literature.json"), "w") as f:
         json.dump({"models": lit}, f, indent=1)
+    log("drawing the scenario figures ...")
     plot_scenarios(runs, os.path.join(out, "scenarios.png"))
     from .output import figures
 

@@ -80,9 +80,12 @@ def test_unknown_names(name, key):
         lambda: S.get("cart_pole", **{key: 1.0}))
 
 
-SHAPES = st.one_of(BAD_NUMBERS, st.lists(st.floats(allow_nan=True, allow_infinity=True),
-                                         max_size=4),
-                   st.lists(st.floats(min_value=-1, max_value=1), min_size=3, max_size=3))
+#: never a state of two finite coordinates: wrong lengths, or a non-finite entry
+SHAPES = st.one_of(
+    BAD_NUMBERS, st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=1),
+    st.lists(st.floats(min_value=-1, max_value=1), min_size=3, max_size=4),
+    st.tuples(st.floats(min_value=-1, max_value=1),
+              st.sampled_from([math.nan, math.inf, -math.inf, 1e300])).map(list))
 
 
 @fuzz(250)

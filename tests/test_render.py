@@ -211,3 +211,205 @@ def test_no_gl_context_is_a_clear_runtime_error(monkeypatch):
     with pytest.raises(RuntimeError, match="OpenGL context"):
         C.make_renderer(model, 16, 16)
     assert C.gl_available() is False
+
+
+# ---- a run that stops early is shown for the whole duration asked for ----------
+def _stops_at(t_stop):
+    """A law that pushes the cart with 1e12 N from ``t_stop`` on: MuJoCo's bad-ctrl
+    warning stops the run there (status ``diverged``)."""
+    return lambda t, q, qd: np.array([0.0 if t < t_stop else 1e12])
+
+
+def banner_rows(frame):
+    """Rows of the burnt-in stop banner: mostly the banner's dark red."""
+    img = np.asarray(frame, int)
+    red = (img[..., 0] > 110) & (img[..., 1] < 80) & (img[..., 2] < 80)
+    return np.flatnonzero(red.mean(axis=1) > 0.5)
+
+
+def test_diverged_rollout_renders_every_frame_frozen_and_labelled(gl, tmp_path):
+    W, H = VW, VH
+    traj = simulate(SYSTEMS["cart_pole"](), q0=[0.0, 0.3], duration=2.0,
+                    controller=_stops_at(0.5))
+    assert traj.status == "diverged" and traj.t[-1] < 0.6  # the run itself stopped early
+    path = tmp_path / "diverged.mp4"
+    info = R.render_trajectory(traj, path, fps=10, width=W, height=H, duration=2.0)
+    assert info["frames"] == 21 and info["duration"] == 2.0
+    assert info["status"] == "diverged" and info["diverged_at"] == pytest.approx(traj.diverged_at)
+    assert "BADCTRL" in info["cause"]
+    frames = read_frames(path)
+    assert frames.shape == (21, H, W, 3)  # every frame of the 2 s asked for
+    assert info["frozen_frames"] == sum(1 for k in range(21) if k / 10 > traj.t[-1] + 1e-9)
+    # no banner before the stop, a banner across the bottom from it on
+    assert len(banner_rows(frames[2])) == 0
+    for k in (6, 12, 20):
+        rows = banner_rows(frames[k])
+        assert len(rows) >= 10 and rows.max() >= H - 3
+    # frozen: the picture above the banner no longer changes (the clock label aside)
+    top = int(0.3 * H)
+    body = slice(top, H - 40)
+    assert np.abs(frames[8][body].astype(int) - frames[20][body]).mean() < 1.0
+    # the default duration is the trajectory's end (no frozen frames needed)
+    info = R.render_trajectory(traj, tmp_path / "short.mp4", fps=10, width=W, height=H)
+    assert info["frames"] == len(np.arange(int(round(traj.t[-1] * 10)) + 1))
+
+
+def test_any_status_but_ok_is_frozen_and_labelled(gl, tmp_path):
+    """'invalid' (or any status not 'ok') is treated as 'diverged'; a trailing
+    non-finite sample is dropped, the picture frozen at the last finite state."""
+    import dataclasses
+
+    traj = simulate(SYSTEMS["cart_pole"](), q0=[0.0, 0.3], duration=0.5)
+    q = traj.q.copy()
+    q[-1] = np.nan
+    bad = dataclasses.replace(traj, q=q, status="invalid", diverged_at=0.5,
+                              cause="a test's invented reason")
+    info = R.render_trajectory(bad, tmp_path / "invalid.mp4", fps=10, width=VW, height=VH,
+                               duration=1.0)
+    assert info["frames"] == 11 and info["status"] == "invalid"
+    assert info["cause"] == "a test's invented reason"
+    frames = read_frames(tmp_path / "invalid.mp4")
+    assert len(frames) == 11 and len(banner_rows(frames[-1])) >= 10
+    assert len(banner_rows(frames[0])) == 0
+    with pytest.raises(ValueError, match="status is 'ok'"):  # non-finite but 'ok': a bug
+        R.render_trajectory(dataclasses.replace(traj, q=q), tmp_path / "x.mp4")
+    with pytest.raises(ValueError, match="duration"):
+        R.render_trajectory(traj, tmp_path / "x.mp4", duration=0)
+
+
+def test_stop_label_says_status_time_and_cause():
+    text = L.stop_text("diverged", 1.25, "MuJoCo warning mjWARN_BADQACC", False, None)
+    assert text.startswith("diverged at t = 1.25 s: MuJoCo warning mjWARN_BADQACC")
+    text = L.stop_text("invalid", 2.0, "slip", True, 0.5)  # a dimensionless clock
+    assert text.startswith("invalid at t = 1 s (t/gamma = 2): slip")
+    font = L._font(H)
+    lines = L.wrap([text * 3], font, W)
+    assert len(lines) > 1 and all(L.text_width(s, font) <= W - 8 for s in lines)
+
+
+# ---- the largest growth value that renders ---------------------------------------
+def _states_at(system, n=5):
+    """Dimensional states of ``system`` from target dimensionless states that move."""
+    q0, _ = START[system.name]
+    sc = system.scaling()
+    out = []
+    for s in np.linspace(-1.0, 1.0, n):
+        q, qd = system.from_target(np.array(q0, float) * (1 + 0.5 * s), np.zeros(2))
+        out.append(sc.state_back(q, qd)[0])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", morphing())
+def test_renders_up_to_max_render_extent_and_refuses_beyond(gl, tmp_path, name):
+    """At MAX_RENDER_EXTENT reference lengths the moving part lands on red pixels where
+    the camera projects it (float32 OpenGL still holds); beyond, SystemView refuses,
+    naming the parameter, the limit and the value."""
+    from morphval.errors import InputError
+
+    base = SYSTEMS[name]()
+    limit = C.MAX_RENDER_EXTENT * base.reference()
+    system = base.grow(limit)
+    q = _states_at(system)
+    with C.SystemView(system, "joint", W, H) as view:
+        plan = view.plan_camera(q, top_reserve=0.25)
+        assert plan.half_ref < 10
+        for i in range(len(q)):
+            view.set_state(q[i])
+            image = view.render(plan.cameras[i])
+            col, row, depth = view.project(view.data.geom(MOVING[name]).xpos, plan.cameras[i])
+            assert depth > 0 and 0 <= col < W and 0.2 * H <= row < H
+            red = np.argwhere(red_mask(image))
+            assert len(red) >= 4
+            assert np.linalg.norm(red.mean(axis=0) - [row, col]) < 4
+    beyond = base.grow(1.5 * limit)
+    with pytest.raises(InputError) as err:
+        C.SystemView(beyond, "joint", W, H)
+    message = str(err.value)
+    assert err.value.name == base.growth_parameter
+    assert message.startswith(base.growth_parameter + ":")
+    assert f"{C.MAX_RENDER_EXTENT:g} reference lengths" in message
+    assert f"{1.5 * limit:g} m" in message
+    traj = simulate(beyond, form="full", duration=0.01)
+    with pytest.raises(InputError):
+        R.render_trajectory(traj, tmp_path / "beyond.mp4", width=W, height=H)
+    assert not (tmp_path / "beyond.mp4").exists()
+
+
+def test_check_extent_before_any_work():
+    """The CLI can refuse before simulating: check_extent alone."""
+    from morphval.errors import InputError
+
+    rp = SYSTEMS["rotary_pendulum"]()
+    C.check_extent(rp.grow(C.MAX_RENDER_EXTENT * rp.reference()))
+    with pytest.raises(InputError, match="R: rendering holds at most"):
+        C.check_extent(rp.grow(1e9))
+    C.check_extent(SYSTEMS["cart_pole"]())  # nothing grows: always within
+
+
+# ---- the scene ------------------------------------------------------------------------
+@pytest.mark.parametrize("name", list(SYSTEMS))
+def test_every_view_has_sky_floor_and_light(gl, name):
+    """A gradient sky above the horizon, a floor below it, lights; nothing black."""
+    import mujoco
+
+    system = SYSTEMS[name]()
+    with C.SystemView(system, "joint", W, H) as view:
+        m = view.model
+        assert any(m.tex_type[i] == mujoco.mjtTexture.mjTEXTURE_SKYBOX for i in range(m.ntex))
+        assert m.nlight >= 1
+        planes = [g for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE]
+        assert planes
+        q = np.zeros(len(system.coordinates))
+        plan = view.plan_camera(q[None])
+        view.set_state(q)
+        image = view.render(plan.cameras[0]).astype(int)
+    sky, ground = image[2], image[-2]  # top and bottom rows
+    assert (sky[:, 2] > sky[:, 0] + 20).mean() > 0.9  # blue sky
+    if name != "ball_arc":  # there the arc (a 0.5 m cylinder face) fills the lower image
+        assert (np.abs(ground[:, 0] - ground[:, 2]) < 30).mean() > 0.5  # a grey floor
+    assert image.mean() > 60  # no black background
+
+
+def test_big_arc_drawn_smooth_under_the_ball(gl):
+    """The ball's arc (R = 1000 R_o) is drawn with fine facets: the ball sits on it.
+    Control: MuJoCo's 28-sided cylinder leaves a gap of many pixels."""
+    def tan(img):
+        img = np.asarray(img, int)
+        r, g, b = img[..., 0], img[..., 1], img[..., 2]
+        return (r > 60) & (r - b > 30) & (g - b > 15) & ~red_mask(img)
+
+    def gaps():
+        base = SYSTEMS["ball_arc"]()
+        system = base.grow(1000 * base.reference())
+        sc, out = system.scaling(), []
+        for rho in np.linspace(-40, 40, 5):
+            q, qd = system.from_target(np.array([0.0, rho]), np.zeros(2))
+            q = sc.state_back(q, qd)[0]
+            with C.SystemView(system, "joint", W, H) as view:
+                plan = view.plan_camera(q[None], top_reserve=0.2)
+                view.set_state(q)
+                image = view.render(plan.cameras[0])
+                col, _, _ = view.project(view.data.geom("ball").xpos, plan.cameras[0])
+            c = int(round(col))
+            bottom = np.flatnonzero(red_mask(image)[:, c]).max()
+            below = np.flatnonzero(tan(image)[:, c])
+            out.append(below[below > bottom].min() - bottom - 1)
+        return np.array(out)
+
+    assert gaps().max() <= 2
+    fine = C.FINE_RADIUS
+    try:
+        C.FINE_RADIUS = float("inf")
+        assert gaps().max() >= 5
+    finally:
+        C.FINE_RADIUS = fine
+
+
+def test_ok_run_shorter_than_asked_is_frozen_with_a_notice(gl, tmp_path):
+    traj = simulate(SYSTEMS["cart_pole"](), q0=[0.0, 0.3], duration=0.5)
+    info = R.render_trajectory(traj, tmp_path / "short.mp4", fps=10, width=VW, height=VH,
+                               duration=1.0)
+    assert info["status"] == "ok" and info["frames"] == 11 and info["frozen_frames"] == 5
+    frames = read_frames(tmp_path / "short.mp4")
+    assert len(banner_rows(frames[3])) == 0 and len(banner_rows(frames[-1])) >= 10
+    assert L.end_text(0.5, False, None) == "the run ends at t = 0.5 s (picture frozen from here)"

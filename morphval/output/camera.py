@@ -20,13 +20,39 @@ distance, because MuJoCo's default (a fraction of the model's extent) would
 clip a 1 m scene inside a 1 km model. For display only (the rendering model
 never steps): capsules thicker than ``LINK_RADIUS`` reference lengths are
 thinned (a 1 km link drawn 2 % of its length thick would swallow the 0.5 m
-link at its end), the floor is lowered below the lowest point reached (a
-hanging pendulum would hide under it), and the swinging link and bob of the
+link at its end), those thinner than ``LINK_MIN_PX`` pixels thickened and
+spheres (bobs) smaller than ``SPHERE_MIN_PX`` pixels enlarged; the floor is
+put at the bottom of the image (at the depth of the framed points) or below
+the lowest point reached, whichever is lower (a hanging pendulum would hide
+under it); and the swinging link and bob of the
 planar pendulums are drawn a little nearer the camera than the cart or the
 first link, which they would otherwise pass behind.
 
-Speed: software rendering at 320x240 runs ~25 fps with defaults and ~460 fps
-with shadows, reflections and offscreen multisampling are off.
+Scene (display only). Every view has a sky, the lights of
+``mjcf_util.scene`` and a floor: a model without a plane gets one; every
+plane wears one checker of ``FLOOR_TILE`` reference lengths a square and is
+stretched under the whole view, so that it reads as a floor at any scale.
+A cylinder much larger than the reference length (the ball's arc of radius R)
+is drawn as a fine polygon (``FINE_SAG``), since MuJoCo's 28-sided built-in
+cylinder would show the ball floating above a flat facet.
+
+Limit. OpenGL draws in float32, whose spacing at a distance X from the origin
+is X * 6e-8 to X * 1.2e-7: far from the origin the picture of a part a reference
+length big jitters and comes apart. Measured at 320x240 for each morphing
+system at growth values of 1e3 to 1e9 reference lengths, six states each, as
+the shift of the red bob's (ball's) centroid from where it lies at 1e3,
+relative to its float64 projection: at most 0.4 px up to 1e5, 0.6 px at 3e5,
+1-2 px at 1e6 (the elbow's cap and the rod's end visibly off), 3-5 px at 3e6,
+up to 21 px at 1e7 (the rotary pendulum's bob and the arms' second link come
+off, the ball sinks into its arc) and from 1e8 the rotary pendulum's bob is
+gone and the floor with it. ``SystemView`` refuses (``InputError``) a system
+whose growth parameter, or whose model's bodies at rest, lie beyond
+``MAX_RENDER_EXTENT`` = 1e5 reference lengths (a decade below the first
+artefacts); ``check_extent`` says so before any simulation.
+
+Speed: software rendering at 320x240 runs ~25 fps with MuJoCo's defaults and
+~400 fps (sky and floor included) with shadows, reflections and offscreen
+multisampling off and the floor drawn as few quads.
 """
 from __future__ import annotations
 
@@ -39,6 +65,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco loads GL: headless re
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..errors import InputError  # noqa: E402
 from ..sim.plant import reduction  # noqa: E402
 from ..systems import System  # noqa: E402
 from ..systems import mjcf_util as mu  # noqa: E402
@@ -61,6 +88,105 @@ MARGIN, PAD = 1.25, 0.3
 FLOOR_GAP = 0.5
 #: ``front`` geoms come this much nearer the camera: metres + reference lengths
 FRONT_SHIFT = (0.06, 0.2)
+#: displayed capsule radius at least this many pixels at the framed depth (a 2 cm link
+#: in a 6 m view would be drawn 1-2 px wide and break up into dashes without multisampling)
+LINK_MIN_PX = 1.6
+#: likewise a sphere (a bob) at least this many pixels in radius
+SPHERE_MIN_PX = 3.0
+#: the largest growth value (and distance of a body from the origin at the model's
+#: rest state) that renders, in reference lengths: a decade below the first
+#: artefacts (1e6) of float32 OpenGL; see the module docstring
+MAX_RENDER_EXTENT = 1e5
+#: the floor's checker squares, reference lengths; its half-size, camera distances
+FLOOR_TILE, FLOOR_REACH = 1.0, 400.0
+#: cylinders wider than FINE_RADIUS reference lengths are drawn with facets at most
+#: FINE_SAG reference lengths inside the true surface (at most FINE_MAX_SIDES sides)
+FINE_RADIUS, FINE_SAG, FINE_MAX_SIDES = 5.0, 0.01, 8192
+
+
+def extent_ratio(system: System) -> tuple[str, float, float]:
+    """(parameter, value [m], value in reference lengths) of what sets the view's extent:
+    the growth parameter of a morphing system; ("reference", ref, 1) otherwise."""
+    name = system.growth_parameter
+    if name:
+        value = float(getattr(system.params, name))
+        return name, value, value / system.reference()
+    return "reference", system.reference(), 1.0
+
+
+def check_extent(system: System) -> None:
+    """InputError unless ``system`` lies within MAX_RENDER_EXTENT reference lengths
+    (the growth parameter, by name; callers can check before simulating)."""
+    name, value, ratio = extent_ratio(system)
+    if ratio > MAX_RENDER_EXTENT:
+        ref = system.reference()
+        raise InputError(name, f"rendering holds at most {MAX_RENDER_EXTENT:g} reference "
+                         f"lengths ({system.reference_length} = {ref:g} m), i.e. {name} <= "
+                         f"{MAX_RENDER_EXTENT * ref:g} m (float32 OpenGL breaks beyond); got "
+                         f"{value:g} m = {ratio:.4g} {system.reference_length}")
+
+
+def _check_bodies(model: mujoco.MjModel, system: System, scale: float) -> None:
+    """InputError if a body lies beyond MAX_RENDER_EXTENT reference lengths at rest."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    far = np.linalg.norm(data.xpos, axis=1) / scale
+    b = int(np.argmax(far))
+    if far[b] > MAX_RENDER_EXTENT * (1 + 1e-9):
+        raise InputError("model extent", f"rendering holds bodies within {MAX_RENDER_EXTENT:g} "
+                         f"reference lengths of the origin ({system.reference_length} = "
+                         f"{scale:g} m); body {model.body(b).name or b} of {system.name} is at "
+                         f"{far[b]:.4g}")
+
+
+def _fine_cylinder(root, geom, scale: float) -> None:
+    """Replace the PyMJCF cylinder ``geom`` by a mesh of many sides (display only)."""
+    radius, half = float(geom.size[0]), float(geom.size[1])
+    sides = math.pi * math.sqrt(radius / (2 * FINE_SAG * scale))
+    sides = int(min(max(64, math.ceil(sides)), FINE_MAX_SIDES))
+    a = 2 * math.pi * np.arange(sides) / sides
+    ring = np.column_stack([radius * np.cos(a), radius * np.sin(a)])
+    vert = np.vstack([np.column_stack([ring, np.full(sides, -half)]),
+                      np.column_stack([ring, np.full(sides, half)])])
+    i = np.arange(sides)
+    j = (i + 1) % sides
+    faces = [np.column_stack([i, j, sides + j]), np.column_stack([i, sides + j, sides + i]),
+             np.column_stack([np.zeros(sides - 2, int), i[2:], i[1:-1]]),
+             np.column_stack([np.full(sides - 2, sides), sides + i[1:-1], sides + i[2:]])]
+    name = f"fine_{geom.name or id(geom)}"
+    root.asset.add("mesh", name=name, vertex=vert.ravel(),
+                   face=np.vstack(faces).ravel(), maxhullvert=4)
+    geom.type, geom.size, geom.mesh = "mesh", None, name
+    geom.contype, geom.conaffinity = 0, 0
+
+
+def display_root(system: System, variant: str):
+    """``system``'s PyMJCF model dressed for display (see "Scene" in the module docstring)."""
+    scale = system.reference()
+    root = system.mjcf(variant)
+    if not any(t.type == "skybox" for t in root.asset.find_all("texture")):
+        root.asset.add("texture", name="display_sky", type="skybox", builtin="gradient",
+                       rgb1=mu.SKY_TOP, rgb2=mu.SKY_HORIZON, width=256, height=1536)
+    if not root.worldbody.find_all("light"):
+        root.worldbody.add("light", name="display_sun", pos=(0, -2, 4), dir=(0.3, 0.6, -1),
+                           directional=True, castshadow=False)
+    root.asset.add("texture", name="display_floor", type="2d", builtin="checker",
+                   rgb1=mu.FLOOR_RGB[0], rgb2=mu.FLOOR_RGB[1], width=64, height=64)
+    repeat = 1.0 / (2 * FLOOR_TILE * scale)  # a checker texture holds 2 x 2 squares
+    root.asset.add("material", name="display_floor", texture="display_floor",
+                   texrepeat=(repeat, repeat), texuniform=True, reflectance=0)
+    geoms = root.find_all("geom")
+    planes = [g for g in geoms if g.type == "plane"]
+    if not planes:
+        planes = [root.worldbody.add("geom", name="display_floor", type="plane",
+                                     size=(1, 1, 0.1), contype=0, conaffinity=0)]
+    for g in planes:
+        g.material, g.rgba = "display_floor", None
+    for g in geoms:
+        if g.type == "cylinder" and g.size is not None and g.fromto is None \
+                and float(g.size[0]) > FINE_RADIUS * scale:
+            _fine_cylinder(root, g, scale)
+    return root
 
 
 def _basis(azimuth: float, elevation: float):
@@ -102,18 +228,25 @@ class SystemView:
         self.focus = system.framing
         self.scale = system.reference()
         self.n = len(system.coordinates)
-        m = self.model = mu.compile_model(system.mjcf(variant))
+        check_extent(system)
+        m = self.model = mu.compile_model(display_root(system, variant))
+        _check_bodies(m, system, self.scale)
         m.vis.quality.shadowsize = 0
         m.vis.quality.offsamples = 0
         m.vis.global_.offwidth = max(m.vis.global_.offwidth, self.width)
         m.vis.global_.offheight = max(m.vis.global_.offheight, self.height)
+        self._capsules = {}
         for g in range(m.ngeom):  # display only: this model never steps
             if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
                 m.geom_size[g][0] = min(m.geom_size[g][0], LINK_RADIUS * self.scale)
+                self._capsules[g] = float(m.geom_size[g][0])
+        self._spheres = {g: float(m.geom_size[g][0]) for g in range(m.ngeom)
+                         if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE}
         for name in self.focus.front:  # planar hinges turn about y: body y is world y
             shift = FRONT_SHIFT[0] + FRONT_SHIFT[1] * self.scale
             m.geom(name).pos[1] += shift if self.behind else -shift
-        self._floor_z = {g: float(m.geom_pos[g][2]) for g in range(m.ngeom)}
+        self._floors = [g for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE
+                        and m.geom_bodyid[g] == 0]
         self.data = mujoco.MjData(m)
         self.J = reduction(m, self.n) if variant == "joint" else None
         self._renderer = None
@@ -128,6 +261,8 @@ class SystemView:
         else:
             self.system.contact_set_state(self.model, self.data, q, qd)
         mujoco.mj_forward(self.model, self.data)
+        # MuJoCo places the world body's geoms once, at reset: the display floor moves
+        self.data.geom_xpos[self._floors] = self.model.geom_pos[self._floors]
 
     def moving_points(self) -> np.ndarray:
         pts = []
@@ -166,14 +301,14 @@ class SystemView:
         return float((P[1, 0] - P[0, 0]) @ r)
 
     def plan_camera(self, qs, qds=None, at_least: float | None = None,
-                    top_reserve: float = 0.0) -> CameraPlan:
+                    top_reserve: float = 0.0, bottom_reserve: float = 0.0) -> CameraPlan:
         """Free cameras framing the states ``qs`` (one per frame; see the module docstring).
 
         ``at_least``: a least half-height in reference lengths (to match two
         views); ``top_reserve``: the fraction of the image height at the top
-        kept clear of the framed points (for the label). Also lowers the
-        display model's floor below the lowest point reached, so that a
-        hanging pendulum is not hidden under it.
+        kept clear of the framed points (for the label), ``bottom_reserve``
+        the same at the bottom (for a banner); together at most 0.6. Also
+        places the display model's floor (see the module docstring).
         """
         qs = np.atleast_2d(np.asarray(qs, float))
         qds = np.zeros_like(qs) if qds is None else np.atleast_2d(np.asarray(qds, float))
@@ -190,6 +325,8 @@ class SystemView:
         anchor_half = self.scale * max(self.focus.anchor_half, at_least or 0.0)
         pad = PAD * self.scale
         tr = min(max(top_reserve, 0.0), 0.4)
+        br = min(max(bottom_reserve, 0.0), 0.6 - tr)
+        free = 1.0 - tr - br  # the fraction of the image height the framed points get
 
         def needed(uv):  # half-height holding 2-D points uv (..., 2)
             uv = uv.reshape(-1, 2)
@@ -198,7 +335,7 @@ class SystemView:
 
         def lookat(uv, f, r, u, depth, half):
             c = (uv.reshape(-1, 2).max(axis=0) + uv.reshape(-1, 2).min(axis=0)) / 2
-            return c[0] * r + (c[1] + half * tr / (1 - tr)) * u + depth * f
+            return c[0] * r + (c[1] + half * (tr - br) / free) * u + depth * f
 
         mode, half, with_anchors, centres = "follow", None, False, None
         if fixed_az:
@@ -220,17 +357,30 @@ class SystemView:
                                     for i, b in enumerate(bases)])
             centres = [lookat(P[i] @ np.stack([r, u]).T, f, r, u, float(np.mean(P[i] @ f)), half)
                        for i, (f, r, u) in enumerate(bases)]
-        full_half = half / (1 - tr)
+        full_half = half / free
         distance = full_half / math.tan(math.radians(self.model.vis.global_.fovy) / 2)
         cams = [self._camera(centres[i], distance, az[i], el) for i in range(len(P))]
         # clip planes from the camera, not from the (possibly 1 km) model extent
         extent = self.model.stat.extent
         self.model.vis.map.znear = distance / 100.0 / extent
         self.model.vis.map.zfar = distance * 1000.0 / extent
-        floor = float(P[..., 2].min()) - FLOOR_GAP * self.scale
-        for g in range(self.model.ngeom):
-            if self.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
-                self.model.geom_pos[g][2] = min(self._floor_z[g], floor)
+        # the floor: at the bottom of the image at the lookat depth (so it lies behind
+        # everything framed and fills the lower image to the horizon) or lower, and
+        # below the lowest point reached; centred under the views, wide
+        at = np.array(centres)
+        lowest = float(P[..., 2].min())
+        if with_anchors:
+            lowest = min(lowest, float(A[:, 2].min()))
+        floor = min(lowest - FLOOR_GAP * self.scale, float(at[:, 2].min()) - full_half)
+        reach = FLOOR_REACH * distance + float(np.ptp(at[:, :2], axis=0).max())
+        metre_per_px = 2 * full_half / self.height
+        for g, radius in self._capsules.items():
+            self.model.geom_size[g][0] = max(radius, LINK_MIN_PX * metre_per_px)
+        for g, radius in self._spheres.items():
+            self.model.geom_size[g][0] = max(radius, SPHERE_MIN_PX * metre_per_px)
+        for g in self._floors:
+            self.model.geom_pos[g] = (*at[:, :2].mean(axis=0), floor)
+            self.model.geom_size[g] = (reach, reach, reach / 8)  # few quads: cheap to draw
         return CameraPlan(cams, mode, float(full_half), float(distance),
                           float(half / self.scale), bool(with_anchors))
 

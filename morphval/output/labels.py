@@ -18,11 +18,44 @@ def _font(height: int):
         return ImageFont.load_default()
 
 
-def burn_label(frame: np.ndarray, lines, font) -> np.ndarray:
-    """``lines`` of white text, outlined in black, top left (nothing else is covered)."""
+def text_width(text: str, font) -> float:
     from PIL import Image, ImageDraw
 
-    lines = [s for s in lines if s]
+    return ImageDraw.Draw(Image.new("RGB", (8, 8))).textlength(text, font=font) + 2
+
+
+def wrap(lines, font, width: int) -> list:
+    """``lines`` (empty ones dropped) broken at spaces to fit ``width`` pixels less the
+    margins; a word wider than that is cut, never run off the frame."""
+    room = max(width - 8, 16)
+    out = []
+    for line in (s for s in lines if s):
+        current = ""
+        for word in line.split(" "):
+            trial = f"{current} {word}" if current else word
+            if text_width(trial, font) <= room:
+                current = trial
+                continue
+            if current:
+                out.append(current)
+            current = word
+            while len(current) > 1 and text_width(current, font) > room:
+                k = len(current) - 1
+                while k > 1 and text_width(current[:k], font) > room:
+                    k -= 1
+                out.append(current[:k])
+                current = current[k:]
+        if current:
+            out.append(current)
+    return out
+
+
+def burn_label(frame: np.ndarray, lines, font) -> np.ndarray:
+    """``lines`` of white text, outlined in black, top left (nothing else is covered),
+    each wrapped to the frame's width."""
+    from PIL import Image, ImageDraw
+
+    lines = wrap(lines, font, frame.shape[1])
     if not lines:
         return frame
     step = label_step(font)
@@ -35,6 +68,35 @@ def burn_label(frame: np.ndarray, lines, font) -> np.ndarray:
     out = frame.copy() if not frame.flags.writeable else frame
     out[:band] = np.asarray(image)
     return out
+
+
+#: the banner of a run that stopped: white on dark red
+BANNER_RGB = (150, 20, 20)
+
+
+def burn_banner(frame: np.ndarray, lines, font) -> np.ndarray:
+    """``lines`` of white text on a dark red band across the bottom of ``frame`` (the
+    notice that a run stopped and its state is frozen), wrapped to the width."""
+    from PIL import Image, ImageDraw
+
+    lines = wrap(lines, font, frame.shape[1])
+    if not lines:
+        return frame
+    step = label_step(font)
+    band = min(frame.shape[0], 6 + step * len(lines))
+    out = frame.copy() if not frame.flags.writeable else frame
+    tile = (0.25 * out[-band:] + 0.75 * np.array(BANNER_RGB)).astype(np.uint8)
+    image = Image.fromarray(np.ascontiguousarray(tile))
+    draw = ImageDraw.Draw(image)
+    for i, s in enumerate(lines):
+        draw.text((4, 3 + i * step), s, fill=(255, 255, 255), font=font)
+    out[-band:] = np.asarray(image)
+    return out
+
+
+def band_height(n_lines: int, font) -> int:
+    """Pixels a label or banner of ``n_lines`` lines takes."""
+    return 6 + label_step(font) * n_lines if n_lines else 0
 
 
 @functools.lru_cache(maxsize=32)
@@ -59,6 +121,26 @@ def growth_text(system: System) -> str:
     value = getattr(system.params, name)
     ref = system.reference_length
     return f"{name} = {_num(value)} m = {_num(value / system.reference())} {ref}"
+
+
+def stop_text(status: str, at: float | None, cause: str | None, dimensionless: bool,
+              gamma: float | None) -> str:
+    """E.g. 'diverged at t = 0.818 s: <cause> (picture frozen from here)' (``at`` in the
+    run's clock: seconds, or t/gamma for a dimensionless or morphed run)."""
+    if at is None:
+        when = ""
+    elif dimensionless and gamma:
+        when = f" at t = {at * gamma:.4g} s (t/gamma = {at:.4g})"
+    else:
+        when = f" at t = {at:.4g} s"
+    return f"{status}{when}: {cause or 'no cause given'} (picture frozen from here)"
+
+
+def end_text(at: float, dimensionless: bool, gamma: float | None) -> str:
+    """The notice of a run that ended ``ok`` before the length asked for."""
+    when = (f"t = {at * gamma:.4g} s (t/gamma = {at:.4g})" if dimensionless and gamma
+            else f"t = {at:.4g} s")
+    return f"the run ends at {when} (picture frozen from here)"
 
 
 def _time_text(t: float, dimensionless: bool, gamma: float | None) -> str:

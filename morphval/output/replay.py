@@ -13,7 +13,16 @@ target at the limit, on whose model it is shown). Each frame
 (every 1/fps of trajectory time: seconds for ``full``, t/gamma otherwise)
 linearly interpolates the samples, places the model (joint variant: qpos = J
 q of ``plant.reduction``; contact variant: ``contact_set_state``) and runs
-``mj_forward``. A trajectory that diverged freezes at its last state, labelled.
+``mj_forward``.
+
+A run that stopped early (status ``diverged``, ``invalid`` or any other than
+``ok``) is still shown for the whole ``duration`` asked for (default: the
+trajectory's end): every frame is rendered, the state frozen at the last
+finite sample, and from the stop on a dark red banner across the bottom says
+"<status> at t = ... s: <cause>" (the camera keeps that band clear); a run
+that ended ``ok`` short of the length asked for is frozen the same way, its
+banner saying where it ends. The result says ``status``, ``diverged_at`` and
+``cause``, so no caller mistakes a frozen picture for motion.
 """
 from __future__ import annotations
 
@@ -22,10 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import errors, progress
 from ..sim.trajectory import Trajectory
 from ..systems import System
 from .camera import CameraPlan, SystemView
-from .labels import _font, _num, _time_text, burn_label, growth_text, label_step
+from .labels import (_font, _time_text, band_height, burn_banner, burn_label, end_text,
+                     growth_text, stop_text, wrap)
 from .video import _check_output, _VideoOut, frame_times
 
 
@@ -40,15 +51,19 @@ class _Panel:
     dimensionless: bool
     gamma: float | None
     headline: list
-    diverged_at: float | None
+    status: str
+    stopped_at: float | None  # from when the picture is frozen (None: never)
+    stop_label: str
     plan: CameraPlan | None = None
 
     def lines(self, i: int) -> list:
-        t = self.times[i]
-        out = list(self.headline) + [_time_text(t, self.dimensionless, self.gamma)]
-        if self.diverged_at is not None and t >= self.diverged_at:
-            out.append(f"diverged at {_num(self.diverged_at)}: frozen")
-        return out
+        return list(self.headline) + [_time_text(self.times[i], self.dimensionless, self.gamma)]
+
+    def banner(self, i: int) -> list:
+        """The stop notice, from the frame at which the run stopped on."""
+        if self.stopped_at is None or self.times[i] < self.stopped_at - 1e-9:
+            return []
+        return [self.stop_label]
 
 
 def _gamma(system: System) -> float | None:
@@ -68,44 +83,68 @@ def _panel(traj: Trajectory, times, variant, width, height, headline,
     n = len(shown.coordinates)
     if t.ndim != 1 or len(t) == 0 or q.shape != (len(t), n) or qd.shape != (len(t), n):
         raise ValueError(f"trajectory needs t (k,) and q, qd (k, {n}) with k >= 1 samples")
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-        raise ValueError("trajectory holds non-finite states")
+    finite = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(qd), axis=1) & np.isfinite(t)
+    if not finite[0]:
+        raise ValueError("trajectory holds non-finite states from its start")
+    stopped = traj.status != "ok"
+    if not finite.all():
+        if not stopped:
+            raise ValueError("trajectory holds non-finite states but its status is 'ok'")
+        keep = int(np.argmin(finite))  # a run that stopped: frozen at its last finite state
+        t, q, qd = t[:keep], q[:keep], qd[:keep]
     qi = np.column_stack([np.interp(times, t, q[:, j]) for j in range(n)])
     qdi = np.column_stack([np.interp(times, t, qd[:, j]) for j in range(n)])
     variant = variant or traj.variant
     if variant not in shown.variants:
         variant = "joint"
     view = SystemView(shown, variant, width, height, behind=behind)
-    diverged = traj.diverged_at if traj.status == "diverged" else None
-    return _Panel(view, qi, qdi, np.asarray(times), dimensionless, _gamma(shown),
-                  headline, diverged)
+    gamma = _gamma(shown)
+    at, end = traj.diverged_at, float(t[-1])
+    if stopped:  # frozen from the stop (or the last finite sample, if earlier) on
+        frozen = min(end, float(at)) if at is not None else end
+        label = stop_text(traj.status, at, traj.cause, dimensionless, gamma)
+    elif times[-1] > end + 1e-9:  # an ok run shorter than the length asked for
+        frozen, label = end, end_text(end, dimensionless, gamma)
+    else:
+        frozen, label = None, ""
+    return _Panel(view, qi, qdi, np.asarray(times), dimensionless, gamma, headline,
+                  traj.status, frozen, label)
 
 
 def _write(panels, path, fps, width, height, match_framing=False) -> dict:
     """Plan cameras, render every frame of every panel, hstack, encode."""
     font = _font(height)
-    lines = max(len(p.lines(len(p.times) - 1)) for p in panels)
-    reserve = min(0.3, (lines * label_step(font) + 6) / height)
+    last = len(panels[0].times) - 1
+    top = max(len(wrap(p.lines(i), font, width)) for p in panels for i in (0, last))
+    bottom = max(len(wrap(p.banner(last), font, width)) for p in panels)
+    reserve = min(0.3, band_height(top, font) / height)
+    bottom_reserve = min(0.25, band_height(bottom, font) / height)
     for p in panels:
-        p.plan = p.view.plan_camera(p.q, p.qd, top_reserve=reserve)
+        p.plan = p.view.plan_camera(p.q, p.qd, top_reserve=reserve,
+                                    bottom_reserve=bottom_reserve)
     if match_framing:  # one half-height, in reference lengths, for all panels
         common = max(p.plan.half_ref for p in panels)
         for p in panels:
-            p.plan = p.view.plan_camera(p.q, p.qd, at_least=common, top_reserve=reserve)
+            p.plan = p.view.plan_camera(p.q, p.qd, at_least=common, top_reserve=reserve,
+                                        bottom_reserve=bottom_reserve)
     frames = len(panels[0].times)
     started = time.perf_counter()
+    names = " | ".join(p.view.system.name for p in panels)
     try:
-        with _VideoOut(path, fps, width * len(panels), height) as out:
+        with _VideoOut(path, fps, width * len(panels), height) as out, \
+                progress.bar(frames, desc=f"render {names}", unit="frame") as bar:
             for i in range(frames):
                 images = []
                 for k, p in enumerate(panels):
                     p.view.set_state(p.q[i], p.qd[i])
                     image = burn_label(p.view.render(p.plan.cameras[i]), p.lines(i), font)
+                    image = burn_banner(image, p.banner(i), font)
                     if k:  # a thin divider
                         image = image.copy()
                         image[:, :2] = 255
                     images.append(image)
                 out.add(np.hstack(images) if len(images) > 1 else images[0])
+                bar.update()
     finally:
         for p in panels:
             p.view.close()
@@ -113,23 +152,36 @@ def _write(panels, path, fps, width, height, match_framing=False) -> dict:
     return {"path": path, "frames": frames, "fps": fps, "width": width * len(panels),
             "height": height, "seconds": frames / fps, "render_seconds": wall,
             "render_fps": frames / wall if wall > 0 else float("inf"),
+            "frozen_frames": [int(np.sum(p.times > p.stopped_at + 1e-9))
+                              if p.stopped_at is not None else 0 for p in panels],
             "camera": [{"system": p.view.system.name, "mode": p.plan.mode,
                         "half_height_m": p.plan.half, "half_height_ref": p.plan.half_ref,
                         "distance_m": p.plan.distance, "anchors": p.plan.anchors}
                        for p in panels]}
 
 
+def _duration(duration, traj_end: float) -> float:
+    """The requested length in the trajectory's clock (default: its end)."""
+    if duration is None:
+        return traj_end
+    return errors.real("duration", duration, lo=0.0, lo_open=True)
+
+
 def render_trajectory(traj: Trajectory, path, *, fps: float = 30, width: int = 480,
                       height: int = 360, label: str | None = None,
-                      variant: str | None = None) -> dict:
+                      variant: str | None = None, duration: float | None = None) -> dict:
     """Replay ``traj`` to an mp4.
 
     Frames come every 1/fps of the trajectory's clock (seconds for form
     ``full``, t/gamma otherwise), so a dimensionless rollout plays one
     dimensionless time unit per second; a morphed one is shown on the target's
-    model at the limit. ``variant`` defaults to the trajectory's; ``label``
-    replaces the headline (system and growth parameter). Returns path, frames,
-    fps, width, height, seconds (of video) and the render speed and camera.
+    model at the limit. ``duration`` (same clock) is the length asked for,
+    default the trajectory's end: a run that stopped early (diverged, invalid)
+    is shown frozen and labelled up to it, never cut short (see the module
+    docstring). ``variant`` defaults to the trajectory's; ``label`` replaces
+    the headline (system and growth parameter). Returns path, frames, fps,
+    width, height, seconds (of video), the run's ``status``, ``diverged_at``
+    and ``cause``, how many frames are frozen, the render speed and camera.
     """
     path = _check_output(path, fps, width, height)
     if not isinstance(traj, Trajectory):
@@ -137,7 +189,8 @@ def render_trajectory(traj: Trajectory, path, *, fps: float = 30, width: int = 4
     if len(traj.t) == 0:
         raise ValueError("trajectory is empty")
     system = traj.system
-    times = frame_times(float(traj.t[-1]), fps)
+    length = _duration(duration, float(traj.t[-1]))
+    times = frame_times(length, fps)
     if label is None:
         head = system.title + ("" if traj.form == "full" else f" ({traj.form})")
         headline = [head, growth_text(system)]
@@ -146,19 +199,26 @@ def render_trajectory(traj: Trajectory, path, *, fps: float = 30, width: int = 4
     else:
         headline = [label]
     panel = _panel(traj, times, variant, width, height, headline)
-    return _write([panel], path, fps, width, height)
+    result = _write([panel], path, fps, width, height)
+    result.update(status=traj.status, diverged_at=traj.diverged_at, cause=traj.cause,
+                  duration=length, frozen_frames=result["frozen_frames"][0])
+    return result
 
 
 def render_side_by_side(original: Trajectory, target: Trajectory, path, *, fps: float = 30,
-                        width: int = 480, height: int = 360) -> dict:
+                        width: int = 480, height: int = 360,
+                        duration: float | None = None) -> dict:
     """A grown original's rollout (left) beside its target's (right), at matched t/gamma.
 
     ``original`` is a dimensionless rollout of a morphing system at some growth
     value, ``target`` a rollout in its target's dimensionless coordinates (the
     base's morphed form, or the target's dimensionless one): ``studies.pair``
     makes both. ``width`` x ``height`` is each panel; the video is twice as
-    wide. Both panels share one half-height in reference lengths. Returns as
-    ``render_trajectory``, plus each rollout's status.
+    wide. Both panels share one half-height in reference lengths. ``duration``
+    (t/gamma) defaults to the longer rollout's end; a rollout that stopped
+    early is shown frozen and labelled up to it. Returns as
+    ``render_trajectory`` (``status`` ``ok`` only when both are; ``diverged_at``
+    and ``cause`` of the first that stopped), plus each rollout's status.
     """
     path = _check_output(path, fps, width, height)
     for name, traj in (("original", original), ("target", target)):
@@ -172,7 +232,8 @@ def render_side_by_side(original: Trajectory, target: Trajectory, path, *, fps: 
     if shown_target.name != system.target.name:
         raise ValueError(f"target is a rollout of {shown_target.name}, not of {system.name}'s "
                          f"target {system.target.name}")
-    times = frame_times(max(float(original.t[-1]), float(target.t[-1])), fps)
+    length = _duration(duration, max(float(original.t[-1]), float(target.t[-1])))
+    times = frame_times(length, fps)
     behind = _mirrored(system, shown_target)
     left = _panel(original, times, "joint", width, height,
                   [system.title + (" (seen from behind)" if behind else ""), growth_text(system)],
@@ -184,6 +245,12 @@ def render_side_by_side(original: Trajectory, target: Trajectory, path, *, fps: 
         result[key] = {"system": shown.name, "params": shown.params.asdict(),
                        "status": traj.status, "diverged_at": traj.diverged_at,
                        "cause": traj.cause, "controller": traj.controller}
+    stopped = [r for r in (original, target) if r.status != "ok"]
+    first = min(stopped, key=lambda r: r.diverged_at if r.diverged_at is not None
+                else float("inf")) if stopped else None
+    result.update(status=first.status if first else "ok",
+                  diverged_at=first.diverged_at if first else None,
+                  cause=first.cause if first else None, duration=length)
     result["family"] = target.family
     result["original_seen_from_behind"] = behind
     return result

@@ -51,6 +51,8 @@ STATE_LIMIT = 1e6
 #: the most steps (or output samples) one rollout may take: 1e7 is ~3 h of RK4 at
 #: 1e-3 s of model time in ~2 min of wall time; beyond it is an input error
 MAX_STEPS = 10_000_000
+#: the shortest rollout, in the form's time units (a tenth of a microsecond)
+MIN_DURATION = 1e-7
 ENGINES = ("mujoco", "analytic")
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -116,7 +118,7 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
     q0 = np.zeros(len(coords)) if q0 is None else E.vector("q0", q0, len(coords), limit=state_limit)
     qd0 = (np.zeros(len(coords)) if qd0 is None
            else E.vector("qd0", qd0, len(coords), limit=state_limit))
-    duration = E.real("duration", duration, lo=0, lo_open=True)
+    duration = E.real("duration", duration, lo=MIN_DURATION)
     if engine == "analytic":
         if variant != "joint":
             raise E.InputError("variant", "the analytic engine has only the joint variant")
@@ -306,8 +308,8 @@ def _step_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
     m = model.nu
     run.set_state(q0, qd0)
     dt_form = model.opt.timestep / (1.0 if run.scaling is None else run.scaling.gamma)
+    _check_steps(duration / dt_form, "duration / timestep")
     steps = int(round(duration / dt_form))
-    _check_steps(steps, "duration / timestep")
     ts, qs, qds, us = [], [], [], []
     status, at, cause = "ok", None, None
     t = 0.0

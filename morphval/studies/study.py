@@ -80,6 +80,7 @@ from .. import progress as progress_bars
 from ..checks import morph
 from ..errors import InputError, choice, integer, jsonable, output_dir, real, vector
 from ..systems import SYSTEMS, lookup, morphing
+from ..sim.simulate import STATE_LIMIT
 from . import pair
 from . import verdict as V
 
@@ -418,7 +419,7 @@ def _check_values(name: str, values, base, family: str) -> list[float]:
 def _check_state(name: str, value, default: tuple) -> tuple:
     if value is None:
         return default
-    return tuple(float(x) for x in vector(name, value, len(default)))
+    return tuple(float(x) for x in vector(name, value, len(default), limit=STATE_LIMIT))
 
 
 def study(original: str, *, family: str | None = None, values=None, out: str = "study",

@@ -56,6 +56,9 @@ class ParameterError(InputError):
         super().__init__(f"parameter {name}", message)
         self.name = name
 
+    def __reduce__(self):
+        return type(self), (self.name, self.message)
+
 
 # --------------------------------------------------------------------------
 # Math backends: the equations are written once against one of these.
