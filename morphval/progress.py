@@ -21,8 +21,8 @@ def enabled() -> bool:
 
 def bar(total=None, desc: str = "", unit: str = "it", **kwargs) -> tqdm:
     """A tqdm bar on stderr (disabled where progress is quiet)."""
-    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=not enabled(),
-                leave=False, dynamic_ncols=True, **kwargs)
+    kwargs.setdefault("disable", not enabled())
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False, **kwargs)
 
 
 def note(message: str) -> None:

@@ -40,6 +40,7 @@ from scipy.integrate import DOP853
 from controllers.base import ControllerSingularity
 
 from .. import errors as E
+from .. import progress
 from ..systems import FORMS, System
 from ..systems import mjcf_util as mu
 from .monitors import Monitors, Stop
@@ -51,6 +52,8 @@ STATE_LIMIT = 1e6
 #: the most steps (or output samples) one rollout may take: 1e7 is ~3 h of RK4 at
 #: 1e-3 s of model time in ~2 min of wall time; beyond it is an input error
 MAX_STEPS = 10_000_000
+#: rollouts of at least this many MuJoCo steps (~2 s of wall time) show a progress bar
+PROGRESS_STEPS = 100_000
 #: the shortest rollout, in the form's time units (a tenth of a microsecond)
 MIN_DURATION = 1e-7
 ENGINES = ("mujoco", "analytic")
@@ -313,8 +316,12 @@ def _step_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
     ts, qs, qds, us = [], [], [], []
     status, at, cause = "ok", None, None
     t = 0.0
+    bar = progress.bar(total=steps, desc=f"{system.name} ({form})", unit="step",
+                       disable=steps < PROGRESS_STEPS or not progress.enabled())
     try:
-        for _ in range(steps + 1):
+        for k in range(steps + 1):
+            if k % 1000 == 0 and k:
+                bar.update(1000)
             t = run.clock()
             q_dim, qd_dim = run.dimensional_state()
             q, qd = run.to_form(q_dim, qd_dim)
@@ -335,6 +342,8 @@ def _step_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
         status, at, cause = stop.status, monitors.first[stop.monitor], stop.cause
     except (Diverged, ControllerSingularity) as exc:
         status, at, cause = "diverged", float(t), str(exc)
+    finally:
+        bar.close()
     n = run.n
     settings = {"integrator": integrator, "timestep": float(model.opt.timestep),
                 "variant": variant, "model": run.plant_system.name}
