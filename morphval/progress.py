@@ -3,6 +3,7 @@ or when asked (the command line's ``--quiet``, or ``MORPHVAL_QUIET=1``)."""
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 
 from tqdm import tqdm
@@ -22,7 +23,9 @@ def enabled() -> bool:
 def bar(total=None, desc: str = "", unit: str = "it", **kwargs) -> tqdm:
     """A tqdm bar on stderr (disabled where progress is quiet)."""
     kwargs.setdefault("disable", not enabled())
-    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False, **kwargs)
+    width = shutil.get_terminal_size((80, 20)).columns or 80  # a pty may report 0 columns
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False, ncols=width,
+                **kwargs)
 
 
 def note(message: str) -> None:
