@@ -44,6 +44,21 @@ START = {"ball_arc": ([0.05, 2.0], [0.0, 0.0]), "rotary_pendulum": ([0.0, 0.4], 
 MOVING = {"ball_arc": "ball", "rotary_pendulum": "bob", "pendubot": "bob", "two_link": "bob"}
 
 
+def assert_moving_part_framed(view, name, q, qd):
+    """At every state the camera's projection of the moving part (bob, ball) lands inside
+    the image, below the label, on the red pixels it is drawn with."""
+    plan = view.plan_camera(q, qd, top_reserve=0.25)
+    assert plan.half_ref < 10  # framed locally, not on the scale of R or L1
+    for i in range(len(q)):
+        view.set_state(q[i], qd[i])
+        image = view.render(plan.cameras[i])
+        col, row, depth = view.project(view.data.geom(MOVING[name]).xpos, plan.cameras[i])
+        assert depth > 0 and 0 <= col < W and 0.2 * H <= row < H
+        red = np.argwhere(red_mask(image))
+        assert len(red) >= 4
+        assert np.linalg.norm(red.mean(axis=0) - [row, col]) < 4
+
+
 # ---- a rollout to mp4 -------------------------------------------------------
 def test_rollout_renders_readable_mp4(gl, tmp_path):
     W, H = VW, VH
@@ -146,16 +161,7 @@ def test_moving_part_framed_at_1000x_default(gl, name):
     assert traj.status == "ok"
     q, qd = system.scaling().state_back(traj.q[::40], traj.qd[::40])
     with C.SystemView(system, "joint", W, H) as view:
-        plan = view.plan_camera(q, qd, top_reserve=0.25)
-        assert plan.half_ref < 10  # framed locally, not on the scale of R or L1
-        for i in range(len(q)):
-            view.set_state(q[i], qd[i])
-            image = view.render(plan.cameras[i])
-            col, row, depth = view.project(view.data.geom(MOVING[name]).xpos, plan.cameras[i])
-            assert depth > 0 and 0 <= col < W and 0.2 * H <= row < H
-            red = np.argwhere(red_mask(image))
-            assert len(red) >= 4
-            assert np.linalg.norm(red.mean(axis=0) - [row, col]) < 4
+        assert_moving_part_framed(view, name, q, qd)
         naive = mujoco.MjvCamera()
         mujoco.mjv_defaultFreeCamera(view.model, naive)
         assert red_mask(view.render(naive)).sum() == 0
@@ -311,16 +317,7 @@ def test_renders_up_to_max_render_extent_and_refuses_beyond(gl, tmp_path, name):
     system = base.grow(limit)
     q = _states_at(system)
     with C.SystemView(system, "joint", W, H) as view:
-        plan = view.plan_camera(q, top_reserve=0.25)
-        assert plan.half_ref < 10
-        for i in range(len(q)):
-            view.set_state(q[i])
-            image = view.render(plan.cameras[i])
-            col, row, depth = view.project(view.data.geom(MOVING[name]).xpos, plan.cameras[i])
-            assert depth > 0 and 0 <= col < W and 0.2 * H <= row < H
-            red = np.argwhere(red_mask(image))
-            assert len(red) >= 4
-            assert np.linalg.norm(red.mean(axis=0) - [row, col]) < 4
+        assert_moving_part_framed(view, name, q, np.zeros_like(q))
     beyond = base.grow(1.5 * limit)
     with pytest.raises(InputError) as err:
         C.SystemView(beyond, "joint", W, H)
