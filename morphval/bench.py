@@ -26,6 +26,7 @@ import numpy as np
 
 import controllers
 
+from . import progress as bars
 from .sim import batch
 
 from .systems import mjcf_util as mu
@@ -90,17 +91,22 @@ def study_scaling() -> dict:
 
 
 def run(progress=print) -> dict:
-    progress("timing closed loops against bare stepping ...")
+    """Every timing, with a bar over the three stages (``morphval.progress``)."""
     doc = {"closed_loop": {}, "analytic": {}}
-    for key, value in closed_loop().items():
-        if key.startswith("analytic_"):
-            doc["analytic"][key[len("analytic_"):]] = value
-        else:
-            doc["closed_loop"][key] = value
-    progress("timing a batch of 64 cart-poles ...")
-    doc["batched"] = {"cart_pole": batched()}
-    progress("timing a study on one and two processes ...")
-    doc["study"] = study_scaling()
+    with bars.bar(total=3, desc="bench", unit="stage") as bar:
+        progress("timing closed loops against bare stepping ...")
+        for key, value in closed_loop().items():
+            if key.startswith("analytic_"):
+                doc["analytic"][key[len("analytic_"):]] = value
+            else:
+                doc["closed_loop"][key] = value
+        bar.update()
+        progress("timing a batch of 64 cart-poles ...")
+        doc["batched"] = {"cart_pole": batched()}
+        bar.update()
+        progress("timing a study on one and two processes ...")
+        doc["study"] = study_scaling()
+        bar.update()
     return doc
 
 
