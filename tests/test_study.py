@@ -198,8 +198,12 @@ def test_a_bar_counts_the_points_on_disk_and_computed(tmp_path, monkeypatch):
         def __exit__(self, *exc):
             return False
 
+        def close(self):
+            pass
+
     monkeypatch.setattr(ST.progress_bars, "bar", Bar)
     values = [1.0, 3.0, 10.0]
     ST.study("rotary_pendulum", values=values[:2], out=str(tmp_path), closed_loop=False, workers=1)
     ST.study("rotary_pendulum", values=values, out=str(tmp_path), closed_loop=False, workers=2)
-    assert [(b.total, b.n, b.unit) for b in bars] == [(2, 2, "point"), (3, 3, "point")]
+    points = [(b.total, b.n, b.unit) for b in bars if b.unit == "point"]  # not the rollouts'
+    assert points == [(2, 2, "point"), (3, 3, "point")]
