@@ -1,0 +1,215 @@
+"""A declarative description of a planar multibody tree (frozen dataclasses).
+
+A ``Mechanism`` names its parameters (each a symbol with a pint unit), its
+bodies (rigid ``Link``s and ``PointMass``es), the joints that join each body
+to its parent (``Hinge`` about the plane's normal, ``Slide`` along a direction
+in the plane; each joint names its coordinate) and the ``Actuator``s (each
+drives one joint's coordinate, a force or torque in the coordinate's sense).
+
+The plane is X right, Y up, gravity along -Y. Each body has a frame: an
+origin at its joint and an axis, the direction it points in; the world's frame
+is the origin with axis +X. A ``Link`` extends ``length`` along its axis with
+its mass centre ``com`` along it; a ``PointMass`` sits at its origin. A joint
+attaches its child at the point ``at`` of the parent's frame (distance along
+its axis, or (along, across) with across counterclockwise of it; default the
+parent link's tip, the origin of a point mass or of the world):
+
+* ``Hinge``: the child's axis is the parent's turned by ``zero + q``
+  (``sense="ccw"``) or ``zero - q`` (``"cw"``), ``zero`` an angle from the
+  parent's axis or one of DIRECTIONS (``"down"``: -pi/2 from it);
+* ``Slide``: the child keeps the parent's axis and moves q along ``direction``.
+
+A value (length, mass, com, inertia, at, zero, direction) is a number in SI
+units, a parameter's name or an expression of parameters (``"L1/2"``,
+``"m1*L1**2/12"``, ``"pi/2"``) of the right dimension. Everything is checked
+on construction and a bad description raises ``InputError`` naming the part.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+import numbers
+import re
+from dataclasses import dataclass
+from typing import Union
+
+from ..errors import InputError
+
+Value = Union[float, str]
+WORLD = "world"
+#: named angles from the parent's axis (for the world, directions in the plane)
+DIRECTIONS = {"right": "0", "+X": "0", "up": "pi/2", "+Y": "pi/2", "left": "pi",
+              "-X": "pi", "down": "-pi/2", "-Y": "-pi/2"}
+SENSES = ("ccw", "cw")
+#: names a parameter may not take: Params' methods, sympy's pi, the world
+RESERVED = {"names", "describe", "symbols", "replace", "asdict", "sample", "derive", "check",
+            "pi", WORLD, "self"}
+_EXPRESSION = re.compile(r"^[A-Za-z0-9_+\-*/^(). ]+$")
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A named symbol with a pint unit and a default; legal values exceed ``minimum``
+    (or equal it where ``inclusive``), as ``systems.base.param``."""
+
+    name: str
+    unit: str
+    default: float
+    minimum: float | None = 0.0
+    inclusive: bool = False
+    doc: str = ""
+
+    def symbol(self):
+        """Its sympy symbol, with the assumptions ``Params.symbols`` gives it."""
+        import sympy as sp
+
+        positive = self.minimum is not None and self.minimum >= 0 and not self.inclusive
+        return sp.Symbol(self.name, positive=True) if positive else sp.Symbol(self.name, real=True)
+
+
+@dataclass(frozen=True)
+class Link:
+    """A rigid link: ``length`` along its axis, ``mass`` with its centre ``com`` along
+    the axis from the joint, centroidal ``inertia`` (0: a point mass at ``com``)."""
+
+    name: str
+    length: Value
+    mass: Value
+    com: Value
+    inertia: Value = 0.0
+
+
+@dataclass(frozen=True)
+class PointMass:
+    """A point mass at its body's origin (the joint)."""
+
+    name: str
+    mass: Value
+
+
+@dataclass(frozen=True)
+class Hinge:
+    """A revolute joint about the plane's normal: coordinate ``coordinate`` [rad]."""
+
+    coordinate: str
+    parent: str
+    child: str
+    zero: Value = 0.0
+    sense: str = "ccw"
+    at: Value | tuple | None = None
+    range: tuple = (-math.pi, math.pi)
+
+
+@dataclass(frozen=True)
+class Slide:
+    """A prismatic joint along ``direction`` (from the parent's axis): coordinate [m]."""
+
+    coordinate: str
+    parent: str
+    child: str
+    direction: Value = 0.0
+    at: Value | tuple | None = None
+    range: tuple = (-2.0, 2.0)
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """An input: a force (slide) or torque (hinge) on ``joint``'s coordinate, gear 1."""
+
+    name: str
+    joint: str
+
+
+@dataclass(frozen=True)
+class Mechanism:
+    """A planar multibody tree; joints listed depth first (the coordinates' order)."""
+
+    name: str
+    parameters: tuple
+    bodies: tuple
+    joints: tuple
+    actuators: tuple = ()
+    gravity: Value = "g"
+    title: str = ""
+
+    def __post_init__(self):
+        for f in ("parameters", "bodies", "joints", "actuators"):
+            value = getattr(self, f)
+            if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+                raise InputError(f"mechanism {self.name!r}: {f}", f"must be a sequence, got {value!r}")
+            object.__setattr__(self, f, tuple(value))
+        from .validate import validate
+
+        validate(self)
+
+    # ---- lookups -------------------------------------------------------------
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        return tuple(j.coordinate for j in self.joints)
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self.actuators)
+
+    def body(self, name: str):
+        return {b.name: b for b in self.bodies}[name]
+
+    def joint(self, coordinate: str):
+        return {j.coordinate: j for j in self.joints}[coordinate]
+
+    def symbols(self) -> dict:
+        """Parameter name -> sympy symbol."""
+        return {p.name: p.symbol() for p in self.parameters}
+
+    def expression(self, value, where: str = "value"):
+        """``value`` (number, parameter name or expression) as a sympy expression."""
+        return expression(value, self.symbols(), where)
+
+    def attach(self, joint):
+        """The attachment point (along, across) of ``joint`` in its parent's frame."""
+        if joint.at is not None:
+            return tuple(joint.at) if isinstance(joint.at, (tuple, list)) else (joint.at, 0.0)
+        parent = None if joint.parent == WORLD else self.body(joint.parent)
+        return (parent.length if isinstance(parent, Link) else 0.0, 0.0)
+
+
+# --------------------------------------------------------------------------
+def expression(value, symbols: dict, where: str):
+    """A number, a parameter's name or an arithmetic expression of parameters (with
+    sin, cos, sqrt, pi) as a sympy expression; unknown names are an InputError."""
+    import sympy as sp
+    from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
+
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        x = float(value)
+        if not math.isfinite(x):
+            raise InputError(where, f"must be finite, got {x}")
+        if x.is_integer():
+            return sp.Integer(int(x))
+        k = x / math.pi * 12
+        if abs(k - round(k)) < 1e-12:
+            return sp.Rational(round(k), 12) * sp.pi
+        return sp.nsimplify(x, rational=True)
+    if not isinstance(value, str) or not value.strip() or not _EXPRESSION.match(value):
+        raise InputError(where, "must be a number, a parameter name or an arithmetic expression "
+                         f"of parameters, got {value!r}")
+    text = DIRECTIONS.get(value.strip(), value)
+    env = {"sin": sp.sin, "cos": sp.cos, "sqrt": sp.sqrt, "pi": sp.pi, "Integer": sp.Integer,
+           "Float": sp.Float, "Rational": sp.Rational, "Symbol": sp.Symbol}
+    try:
+        expr = parse_expr(text, local_dict=dict(symbols), global_dict=env,
+                          transformations=standard_transformations + (convert_xor,))
+    except Exception as exc:  # a syntax error, or a name used as a function
+        raise InputError(where, f"cannot read {value!r} as an expression ({exc})") from None
+    if not isinstance(expr, sp.Expr):
+        raise InputError(where, f"{value!r} is not an arithmetic expression")
+    known = set(symbols.values())
+    for s in sorted(expr.free_symbols - known, key=str):
+        close = difflib.get_close_matches(str(s), symbols, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise InputError(where, f"unknown parameter {str(s)!r} in {value!r}{hint} "
+                         f"(parameters: {', '.join(symbols) or 'none'})")
+    for s in expr.free_symbols:  # a name shadowing sympy's with other assumptions
+        if s not in known:
+            raise InputError(where, f"unknown name {s} in {value!r}")
+    return expr

@@ -1,0 +1,158 @@
+"""The checks of a mechanism description (``description``), each an InputError naming the
+part at fault: names are unique identifiers that do not clash (parameters, bodies,
+coordinates, actuators; a coordinate q and its rate q_d against the parameters);
+units are pint's, coherent SI; every value has its kind's dimension (pint evaluates
+the expression on the parameters' default quantities) and masses, lengths and
+inertias are >= 0 at the defaults; joints name known parents and children, give
+every body exactly one joint, and form a tree from the world listed depth first,
+which is MuJoCo's joint order and so the coordinates' order.
+"""
+from __future__ import annotations
+
+import keyword
+import math
+import numbers
+
+from ..errors import InputError, choice
+from . import units
+from .description import (RESERVED, SENSES, WORLD, Actuator, Hinge, Link, Mechanism, Parameter,
+                          PointMass, Slide, expression)
+
+
+def quantity(mech: Mechanism, value, kind: str, where: str):
+    """``value`` checked to have ``kind``'s dimension; returns (sympy expr, SI value at
+    the defaults)."""
+    import sympy as sp
+
+    expr = expression(value, mech.symbols(), where)
+    if not expr.free_symbols:  # a number: taken in SI units of its kind
+        return expr, float(expr)
+    ureg = units.registry()
+    params = [p for p in mech.parameters if p.symbol() in expr.free_symbols]
+    args = [ureg.Quantity(float(p.default), p.unit) for p in params]
+    try:
+        result = sp.lambdify([p.symbol() for p in params], expr, "numpy")(*args)
+    except Exception as exc:  # pint's DimensionalityError and kin
+        raise InputError(where, f"{value!r} is not dimensionally consistent (or cannot be "
+                         f"evaluated at the defaults): {exc}") from None
+    return expr, units.check_kind(where, result, kind)
+
+
+def _name(where: str, name) -> str:
+    if not isinstance(name, str) or not name.isidentifier() or keyword.iskeyword(name):
+        raise InputError(where, f"name must be a Python identifier, got {name!r}")
+    return name
+
+
+def _unique(where: str, names) -> None:
+    seen = set()
+    for n in names:
+        if n in seen:
+            raise InputError(where, f"duplicate name {n!r}")
+        seen.add(n)
+
+
+def validate(mech: Mechanism) -> None:
+    """Every check of the module docstring; raises InputError naming the part at fault."""
+    m = f"mechanism {mech.name!r}"
+    _name(m, mech.name)
+    for p in mech.parameters:
+        if not isinstance(p, Parameter):
+            raise InputError(f"{m}: parameters", f"must be Parameter, got {p!r}")
+        w = f"{m}: parameter {p.name!r}"
+        _name(w, p.name)
+        if p.name in RESERVED:
+            raise InputError(w, f"the name is reserved ({', '.join(sorted(RESERVED))})")
+        units.parse_unit(w, p.unit)
+        lo = -math.inf if p.minimum is None else p.minimum
+        if isinstance(p.default, bool) or not isinstance(p.default, numbers.Real) \
+                or not math.isfinite(p.default) \
+                or (p.default < lo if p.inclusive else p.default <= lo):
+            op = ">=" if p.inclusive else ">"
+            raise InputError(w, f"default must be a finite number {op} {lo:g}, got {p.default!r}")
+    _unique(f"{m}: parameters", [p.name for p in mech.parameters])
+    for b in mech.bodies:
+        if not isinstance(b, (Link, PointMass)):
+            raise InputError(f"{m}: bodies", f"must be Link or PointMass, got {b!r}")
+        w = f"{m}: body {b.name!r}"
+        if _name(w, b.name) == WORLD:
+            raise InputError(w, f"{WORLD!r} is the fixed frame, not a body")
+        kinds = ({"length": "length", "mass": "mass", "com": "length", "inertia": "inertia"}
+                 if isinstance(b, Link) else {"mass": "mass"})
+        for f, kind in kinds.items():
+            _, v = quantity(mech, getattr(b, f), kind, f"{w}: {f}")
+            if f != "com" and v < 0:
+                raise InputError(f"{w}: {f}", f"must be >= 0, got {v:g} at the defaults")
+    _unique(f"{m}: bodies", [b.name for b in mech.bodies])
+    _joints(mech, m)
+    for a in mech.actuators:
+        if not isinstance(a, Actuator):
+            raise InputError(f"{m}: actuators", f"must be Actuator, got {a!r}")
+        w = f"{m}: actuator {a.name!r}"
+        _name(w, a.name)
+        choice(f"{w}: joint", a.joint, mech.coordinates)
+    _unique(f"{m}: actuators", [a.name for a in mech.actuators])
+    quantity(mech, mech.gravity, "acceleration", f"{m}: gravity")
+
+
+def _joints(mech: Mechanism, m: str) -> None:
+    if not mech.joints:
+        raise InputError(f"{m}: joints", "a mechanism needs at least one joint")
+    bodies = [b.name for b in mech.bodies]
+    params = {p.name for p in mech.parameters}
+    children = {}
+    for j in mech.joints:
+        if not isinstance(j, (Hinge, Slide)):
+            raise InputError(f"{m}: joints", f"must be Hinge or Slide, got {j!r}")
+        w = f"{m}: joint {j.coordinate!r}"
+        c = _name(w, j.coordinate)
+        clash = {c, c + "_d"} & params or ({c[:-2]} & params if c.endswith("_d") else set())
+        if clash:
+            raise InputError(w, f"the coordinate's symbols clash with parameter {clash.pop()!r}")
+        choice(f"{w}: parent", j.parent, [WORLD] + bodies)
+        choice(f"{w}: child", j.child, bodies)
+        if j.child in children:
+            raise InputError(w, f"body {j.child!r} already hangs from joint {children[j.child]!r}; "
+                             "each body has exactly one joint")
+        children[j.child] = c
+        if isinstance(j, Hinge):
+            choice(f"{w}: sense", j.sense, SENSES)
+            quantity(mech, j.zero, "angle", f"{w}: zero")
+        else:
+            quantity(mech, j.direction, "angle", f"{w}: direction")
+        at = j.at if isinstance(j.at, (tuple, list)) else (() if j.at is None else (j.at,))
+        if len(at) > 2:
+            raise InputError(f"{w}: at", f"must be a length or (along, across), got {j.at!r}")
+        for v in at:
+            quantity(mech, v, "length", f"{w}: at")
+        r = j.range
+        if not (isinstance(r, (tuple, list)) and len(r) == 2 and all(
+                isinstance(x, numbers.Real) and math.isfinite(x) for x in r) and r[0] < r[1]):
+            raise InputError(f"{w}: range", f"must be (low, high) with low < high, got {r!r}")
+    _unique(f"{m}: joints", [j.coordinate for j in mech.joints])
+    loose = [b for b in bodies if b not in children]
+    if loose:
+        raise InputError(f"{m}: body {loose[0]!r}", "no joint joins it to a parent")
+    _tree(mech, m)
+
+
+def _tree(mech: Mechanism, m: str) -> None:
+    """The joints form a tree from the world, listed depth first (MuJoCo's joint order)."""
+    order, stack = [], [WORLD]
+    kids = {}
+    for j in mech.joints:
+        kids.setdefault(j.parent, []).append(j)
+    while stack:
+        body = stack.pop()
+        for j in reversed(kids.get(body, [])):
+            stack.append(j.child)
+        if body != WORLD:
+            order.append(next(j.coordinate for j in mech.joints if j.child == body))
+    if len(order) != len(mech.joints):
+        missing = [j.coordinate for j in mech.joints if j.coordinate not in order]
+        raise InputError(f"{m}: joint {missing[0]!r}", "is not connected to the world "
+                         "(its parent hangs in a loop); a mechanism is a tree")
+    if tuple(order) != mech.coordinates:
+        raise InputError(f"{m}: joints", "must be listed depth first, each body's subtree "
+                         f"before its next sibling (MuJoCo's order): {', '.join(order)}, got "
+                         f"{', '.join(mech.coordinates)}")
