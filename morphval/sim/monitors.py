@@ -80,10 +80,11 @@ def _ball_acceleration(system, q, qd, qdd):
     return J @ qdd + speed ** 2 * curvature
 
 
-def rolling_forces(system, q, qd, u):
+def rolling_forces(system, q, qd, u, equations=None):
     """(N, F_t): the normal and tangential force the track must exert for the rolling
-    model's motion at (q, q', u) (module docstring); dimensional, full form."""
-    qdd = system.equations("full").accelerations_of(q, qd, u)
+    model's motion at (q, q', u) (module docstring); dimensional, full form.
+    ``equations``: the system's full equations, where the caller holds them already."""
+    qdd = (equations or system.equations("full")).accelerations_of(q, qd, u)
     p = system.params
     force = p.m * (_ball_acceleration(system, q, qd, qdd) + np.array([0.0, p.g]))
     n = system.contact_normal(q)
@@ -118,6 +119,7 @@ class Monitors:
         self.first = {name: None for name in self.names}
         self._signs = None
         self._energy = None
+        self._equations = system.equations("full") if "rolling" in self.names else None
         if "energy" in self.names:
             self._energy = _Energy(system, model, J)
 
@@ -132,7 +134,7 @@ class Monitors:
         if "on_track" in self.first and not system.on_track(q):
             self._fail(t, "invalid", "on_track", f"the ball left the track (q = {_fmt(q)})")
         if "rolling" in self.first:
-            N, F_t = rolling_forces(system, q, qd, u)
+            N, F_t = rolling_forces(system, q, qd, u, self._equations)
             if not N > 0:
                 self._fail(t, "invalid", "rolling",
                            f"rolling model invalid: the normal force N = {N:.3g} N is not positive")
