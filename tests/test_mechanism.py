@@ -26,7 +26,8 @@ from morphval.systems.lagrange import coordinates
 
 #: a branched tree exercising what the thesis's systems do not: a tilted slide, an
 #: offset attachment, a slide on a turning link, a clockwise hinge at a stated zero,
-#: a mass centre behind its joint and distributed inertias
+#: a mass centre behind its joint and off its axis, distributed inertias, damped
+#: joints with armature and a geared actuator
 TREE = Mechanism(
     "tree_demo",
     parameters=(Parameter("m0", "kg", 1.5), Parameter("a", "m", 0.8), Parameter("b", "m", 0.5),
@@ -35,12 +36,12 @@ TREE = Mechanism(
     bodies=(PointMass("base", "m0"),
             Link("arm", length="a", mass="m1", com="a/3", inertia="m1*a**2/12"),
             Link("tip", length="b", mass="m2", com="b/2", inertia="m2*b^2/12"),
-            Link("side", length="b", mass="m3", com="-b/4", inertia="m3*b**2/20")),
+            Link("side", length="b", mass="m3", com=("-b/4", "b/10"), inertia="m3*b**2/20")),
     joints=(Slide("s", "world", "base", direction="pi/6"),
-            Hinge("q1", "base", "arm", zero="down", at=("a/4", "b/5")),
-            Slide("r", "arm", "tip", direction="pi/2", at="a/2"),
+            Hinge("q1", "base", "arm", zero="down", at=("a/4", "b/5"), damping=0.3, armature=0.02),
+            Slide("r", "arm", "tip", direction="pi/2", at="a/2", damping=0.5, armature=0.1),
             Hinge("q3", "base", "side", zero="pi/3", sense="cw")),
-    actuators=(Actuator("F", "s"), Actuator("tau3", "q3")))
+    actuators=(Actuator("F", "s", gear=2.5), Actuator("tau3", "q3")))
 
 #: described mechanism -> (thesis system, thesis parameter -> description expression)
 THESIS = {"cart_pole_described": ("cart_pole", {}),
@@ -93,7 +94,8 @@ def test_model_contract_and_mass_centres(classes, name, rng):
     assert model.nq == model.nv == model.njnt == n
     assert [model.joint(i).name for i in range(n)] == list(mech.coordinates)
     assert [model.actuator(i).name for i in range(model.nu)] == list(mech.inputs)
-    assert np.all(model.actuator_gear[:, 0] == 1) and not np.any(model.actuator_ctrllimited)
+    gears = [float(mech.expression(a.gear)) for a in mech.actuators]
+    assert list(model.actuator_gear[:, 0]) == gears and not np.any(model.actuator_ctrllimited)
     for i, a in enumerate(mech.actuators):
         assert model.actuator_trnid[i, 0] == mech.coordinates.index(a.joint)
     assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_AUTORESET

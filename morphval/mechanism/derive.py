@@ -8,8 +8,10 @@ phi_b of every body,
 
     T = sum_b (m_b |c_b'|^2 + I_b phi_b'^2) / 2,    V = sum_b m_b g Y(c_b),
 
-and the input map B from the actuators' virtual work: an actuator on joint j
-does dW = u dq_j, so its column is dq_j/dq. ``lagrange.Lagrangian`` turns
+plus each joint's armature a_j q_j'^2 / 2, and the input map B from the
+actuators' virtual work: an actuator of gear k on joint j does dW = k u dq_j,
+so its column is k dq_j/dq. Joint damping d_j adds the generalized force
+-d_j q_j' (``Lagrangian.damping``, the diagonal D). ``lagrange.Lagrangian`` turns
 these into M = d^2T/dq'dq' and C q' + G; ``coriolis`` writes C as a matrix by
 the Christoffel symbols of the first kind (Spong, Hutchinson & Vidyasagar,
 *Robot Modeling and Control*, eq 7.51):
@@ -56,8 +58,8 @@ def mass_centres(mech: Mechanism, q) -> dict:
         if name == WORLD:
             continue
         body = mech.body(name)
-        com = mech.expression(body.com) if isinstance(body, Link) else 0
-        centres[name] = [origin[0] + com * sp.cos(phi), origin[1] + com * sp.sin(phi)]
+        com = [mech.expression(v) for v in body.centre] if isinstance(body, Link) else [0, 0]
+        centres[name] = [o + d for o, d in zip(origin, _rotate(phi, com))]
     return centres
 
 
@@ -76,9 +78,13 @@ def derive(mech: Mechanism) -> Lagrangian:
         if isinstance(body, Link):
             T += mech.expression(body.inertia) * rate(f[body.name][1], q, qd) ** 2 / 2
         V += m * g * centres[body.name][1]
-    columns = [[sp.diff(q[mech.coordinates.index(a.joint)], qi) for qi in q] for a in mech.actuators]
+    for j, v in zip(mech.joints, qd):
+        T += mech.expression(j.armature) * v ** 2 / 2
+    columns = [[mech.expression(a.gear) * sp.diff(q[mech.coordinates.index(a.joint)], qi)
+                for qi in q] for a in mech.actuators]
     B = sp.Matrix(columns).T if columns else sp.zeros(len(q), 0)
-    return Lagrangian(q, qd, sp.expand(T), sp.expand(V), B)
+    D = sp.diag(*[mech.expression(j.damping) for j in mech.joints])
+    return Lagrangian(q, qd, sp.expand(T), sp.expand(V), B, damping=D)
 
 
 def coriolis(lag: Lagrangian):

@@ -19,6 +19,12 @@ parent link's tip, the origin of a point mass or of the world):
   parent's axis or one of DIRECTIONS (``"down"``: -pi/2 from it);
 * ``Slide``: the child keeps the parent's axis and moves q along ``direction``.
 
+A joint may carry viscous ``damping`` (a generalized force -d q') and rotor
+``armature`` (inertia added to its diagonal of M), as MuJoCo's joint
+attributes of those names; an actuator may have a ``gear`` (its column of B
+is gear times the joint's). A link's ``com`` is a distance along its axis or
+(along, across).
+
 A value (length, mass, com, inertia, at, zero, direction) is a number in SI
 units, a parameter's name or an expression of parameters (``"L1/2"``,
 ``"m1*L1**2/12"``, ``"pi/2"``) of the right dimension. Everything is checked
@@ -69,14 +75,19 @@ class Parameter:
 
 @dataclass(frozen=True)
 class Link:
-    """A rigid link: ``length`` along its axis, ``mass`` with its centre ``com`` along
-    the axis from the joint, centroidal ``inertia`` (0: a point mass at ``com``)."""
+    """A rigid link: ``length`` along its axis, ``mass`` with its centre ``com`` (along the
+    axis from the joint, or (along, across)), centroidal ``inertia`` (0: a point mass)."""
 
     name: str
     length: Value
     mass: Value
-    com: Value
+    com: Value | tuple
     inertia: Value = 0.0
+
+    @property
+    def centre(self) -> tuple:
+        """``com`` as (along, across)."""
+        return tuple(self.com) if isinstance(self.com, (tuple, list)) else (self.com, 0.0)
 
 
 @dataclass(frozen=True)
@@ -98,6 +109,8 @@ class Hinge:
     sense: str = "ccw"
     at: Value | tuple | None = None
     range: tuple = (-math.pi, math.pi)
+    damping: Value = 0.0
+    armature: Value = 0.0
 
 
 @dataclass(frozen=True)
@@ -110,14 +123,17 @@ class Slide:
     direction: Value = 0.0
     at: Value | tuple | None = None
     range: tuple = (-2.0, 2.0)
+    damping: Value = 0.0
+    armature: Value = 0.0
 
 
 @dataclass(frozen=True)
 class Actuator:
-    """An input: a force (slide) or torque (hinge) on ``joint``'s coordinate, gear 1."""
+    """An input: a force (slide) or torque (hinge) of ``gear`` per unit on ``joint``'s coordinate."""
 
     name: str
     joint: str
+    gear: Value = 1.0
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,9 @@
 
 ``as_system(mechanism)`` builds a Params dataclass from the parameters
 (``systems.base.param``, as ``planar_arm.arm_params``) and a System whose
-``mass_matrix``, ``coriolis_matrix`` (Christoffel form, ``derive.coriolis``),
+``mass_matrix``, ``coriolis_matrix`` (Christoffel form, ``derive.coriolis``, plus
+the joints' damping D, so that C q' + G is what ``sim.plant`` reads as MuJoCo's
+bias less its passive force),
 ``gravity`` and ``input_matrix`` are the derived expressions: lambdified for
 the numpy backend, substituted for the sympy one. ``lagrangian`` is the
 derivation itself and ``mjcf`` the model of ``mechanism.mjcf``. The
@@ -101,7 +103,7 @@ def as_system(mech: Mechanism) -> type[System]:
                         anchors=((0.0, 0.0, 0.0),)),
         mechanism=mech, derivation=lag, lagrangian=staticmethod(lagrangian),
         mass_matrix=_form(lag.mass_matrix, symbols, [q]),
-        coriolis_matrix=_form(coriolis(lag), symbols, [q, qd]),
+        coriolis_matrix=_form(coriolis(lag) + lag.damping, symbols, [q, qd]),
         gravity=_form(lag.gravity, symbols, [q]),
         input_matrix=_form(lag.B, symbols, []))
     cls = type("".join(w.capitalize() for w in mech.name.split("_")), (DescribedSystem,), attrs)

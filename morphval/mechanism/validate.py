@@ -38,6 +38,15 @@ def quantity(mech: Mechanism, value, kind: str, where: str):
     return expr, units.check_kind(where, result, kind)
 
 
+def _pair(mech: Mechanism, value, where: str) -> None:
+    """A length, or (along, across) lengths."""
+    pair = value if isinstance(value, (tuple, list)) else (value,)
+    if not 1 <= len(pair) <= 2:
+        raise InputError(where, f"must be a length or (along, across), got {value!r}")
+    for v in pair:
+        quantity(mech, v, "length", where)
+
+
 def _name(where: str, name) -> str:
     if not isinstance(name, str) or not name.isidentifier() or keyword.iskeyword(name):
         raise InputError(where, f"name must be a Python identifier, got {name!r}")
@@ -77,12 +86,14 @@ def validate(mech: Mechanism) -> None:
         w = f"{m}: body {b.name!r}"
         if _name(w, b.name) == WORLD:
             raise InputError(w, f"{WORLD!r} is the fixed frame, not a body")
-        kinds = ({"length": "length", "mass": "mass", "com": "length", "inertia": "inertia"}
+        kinds = ({"length": "length", "mass": "mass", "inertia": "inertia"}
                  if isinstance(b, Link) else {"mass": "mass"})
         for f, kind in kinds.items():
             _, v = quantity(mech, getattr(b, f), kind, f"{w}: {f}")
-            if f != "com" and v < 0:
+            if v < 0:
                 raise InputError(f"{w}: {f}", f"must be >= 0, got {v:g} at the defaults")
+        if isinstance(b, Link):
+            _pair(mech, b.com, f"{w}: com")
     _unique(f"{m}: bodies", [b.name for b in mech.bodies])
     _joints(mech, m)
     for a in mech.actuators:
@@ -91,6 +102,7 @@ def validate(mech: Mechanism) -> None:
         w = f"{m}: actuator {a.name!r}"
         _name(w, a.name)
         choice(f"{w}: joint", a.joint, mech.coordinates)
+        quantity(mech, a.gear, "number", f"{w}: gear")
     _unique(f"{m}: actuators", [a.name for a in mech.actuators])
     quantity(mech, mech.gravity, "acceleration", f"{m}: gravity")
 
@@ -115,16 +127,19 @@ def _joints(mech: Mechanism, m: str) -> None:
             raise InputError(w, f"body {j.child!r} already hangs from joint {children[j.child]!r}; "
                              "each body has exactly one joint")
         children[j.child] = c
-        if isinstance(j, Hinge):
+        hinge = isinstance(j, Hinge)
+        if hinge:
             choice(f"{w}: sense", j.sense, SENSES)
             quantity(mech, j.zero, "angle", f"{w}: zero")
         else:
             quantity(mech, j.direction, "angle", f"{w}: direction")
-        at = j.at if isinstance(j.at, (tuple, list)) else (() if j.at is None else (j.at,))
-        if len(at) > 2:
-            raise InputError(f"{w}: at", f"must be a length or (along, across), got {j.at!r}")
-        for v in at:
-            quantity(mech, v, "length", f"{w}: at")
+        for f, kind in (("damping", "hinge damping" if hinge else "slide damping"),
+                        ("armature", "inertia" if hinge else "mass")):
+            _, v = quantity(mech, getattr(j, f), kind, f"{w}: {f}")
+            if v < 0:
+                raise InputError(f"{w}: {f}", f"must be >= 0, got {v:g} at the defaults")
+        if j.at is not None:
+            _pair(mech, j.at, f"{w}: at")
         r = j.range
         if not (isinstance(r, (tuple, list)) and len(r) == 2 and all(
                 isinstance(x, numbers.Real) and math.isfinite(x) for x in r) and r[0] < r[1]):

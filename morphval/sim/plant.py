@@ -7,7 +7,7 @@ coordinates; any further joint is tied to one of them by a linear
 velocity is qvel = J q' with a constant J (n_v x n), and Lagrange's equations
 of the constrained system are
 
-    (J^T M_mj J) q'' + J^T qfrc_bias = J^T qfrc_actuator,
+    (J^T M_mj J) q'' + J^T (qfrc_bias - qfrc_passive) = J^T qfrc_actuator,
 
 evaluated at the consistent state qpos = J q, qvel = J q' (joint equalities are soft
 constraints, so only a consistent state reads the reduced model). This is
@@ -69,9 +69,10 @@ class MujocoPlant:
         return self.J.T @ self._M @ self.J
 
     def bias(self, q, qd) -> np.ndarray:
-        """J^T qfrc_bias: the thesis's C(q, q') q' + G(q)."""
+        """J^T (qfrc_bias - qfrc_passive): the thesis's C(q, q') q' + G(q), plus the
+        joints' damping D q' where a model has any (zero for the thesis's)."""
         self._set(q, qd)
-        return self.J.T @ self.data.qfrc_bias
+        return self.J.T @ (self.data.qfrc_bias - self.data.qfrc_passive)
 
     def input_matrix(self) -> np.ndarray:
         """J^T qfrc_actuator per unit control: the thesis's B (constant: computed once)."""

@@ -18,13 +18,15 @@ from dataclasses import dataclass
 
 @dataclass
 class Lagrangian:
-    """A derived system: q, q', T, V and the input map B (Q = B u)."""
+    """A derived system: q, q', T, V, the input map B (Q = B u) and, where the joints
+    are damped, the matrix D of the dissipative force -D q' (None: undamped)."""
 
     q: list
     qd: list
     T: object
     V: object
     B: object
+    damping: object = None
 
     @functools.cached_property
     def mass_matrix(self):

@@ -136,9 +136,9 @@ def tie(root, joint, to, ratio: float) -> None:
                       solref=EQUALITY_SOLREF, solimp=EQUALITY_SOLIMP)
 
 
-def motor(root, name: str, joint) -> None:
-    """An unlimited motor driving ``joint`` with gear 1: the thesis's input."""
-    root.actuator.add("motor", name=name, joint=joint, gear=(1,), ctrllimited=False)
+def motor(root, name: str, joint, gear: float = 1.0) -> None:
+    """An unlimited motor driving ``joint`` (gear 1: the thesis's input)."""
+    root.actuator.add("motor", name=name, joint=joint, gear=(gear,), ctrllimited=False)
 
 
 def compile_model(root):
