@@ -75,13 +75,23 @@ class MujocoPlant:
         return self.J.T @ (self.data.qfrc_bias - self.data.qfrc_passive)
 
     def input_matrix(self) -> np.ndarray:
-        """J^T qfrc_actuator per unit control: the thesis's B (constant: computed once)."""
+        """J^T qfrc_actuator per unit control: the thesis's B (constant: computed once,
+        with control and force limits lifted, as a file's ``ctrlrange`` would clip it)."""
         if self._B is not None:
             return self._B
+        m = self.model
+        limits = [m.actuator_ctrllimited, m.actuator_forcelimited, m.jnt_actfrclimited]
+        saved = [a.copy() for a in limits]
+        for a in limits:  # a limit clips u, not B: read B with every limit lifted
+            a[:] = False
         columns = []
-        for j in range(self.model.nu):
-            self._set(np.zeros(self.n), np.zeros(self.n), np.eye(self.model.nu)[j])
-            columns.append(self.J.T @ self.data.qfrc_actuator)
+        try:
+            for j in range(m.nu):
+                self._set(np.zeros(self.n), np.zeros(self.n), np.eye(m.nu)[j])
+                columns.append(self.J.T @ self.data.qfrc_actuator)
+        finally:
+            for a, s in zip(limits, saved):
+                a[:] = s
         self._B = np.array(columns).T
         return self._B
 
