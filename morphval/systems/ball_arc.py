@@ -72,6 +72,7 @@ class BallArc(System):
     state_ranges = ((-np.pi, np.pi), (-np.pi / 2, np.pi / 2))
     variants = ("joint", "contact")
     reference_length = "R_o"
+    reference_mass = "m"
     framing = BallBeam.framing
     target = BallBeam
     growth_parameter = "R"

@@ -75,6 +75,7 @@ class BallBeam(System):
     #: the contact variant's geom the ball rolls on
     track_geom = "beam"
     reference_length = "R_o"
+    reference_mass = "m"
     framing = Framing(moving=(("geom", "ball"),), anchors=((0.0, 0.0, 0.0),),
                       min_half=5.0, max_half=20.0)
 

@@ -278,14 +278,19 @@ class GrowthFamily:
     writes the dimensionless groups ``k`` (sympy symbols) in terms of
     epsilon ~ 1/P, the symbolic form of the same growth that the derivation
     takes the limit of; ``expected_order`` is the morph's convergence order
-    (error ~ P^-p) that the derivation proves and the studies measure.
+    (error ~ P^-p) that the derivation proves and the studies measure;
+    ``rules`` and ``held`` state the same growth on the parameters, for the
+    automatic morph (``mechanism.limit.Family``: every parameter without a rule
+    is held, a held quantity is (unit, definition)).
     """
 
     name: str
     doc: str
     expected_order: int
     grow: Callable
-    substitution: Callable
+    substitution: Callable | None = None
+    rules: dict = field(default_factory=dict)
+    held: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -338,6 +343,8 @@ class System:
     variants: tuple[str, ...] = ("joint",)
     #: the parameter that is the dimensionless length unit (the target's natural length)
     reference_length: str = ""
+    #: the parameter that is the dimensionless mass unit (the thesis's divisor of the rows)
+    reference_mass: str = ""
     #: what the camera keeps in view (``output.camera``)
     framing: Framing = Framing(moving=())
     #: morphing: the target System subclass, the growth parameter and its families

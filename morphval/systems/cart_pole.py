@@ -35,6 +35,7 @@ class CartPole(System):
     inputs = ("tau_IPC",)
     state_ranges = ((-2.0, 2.0), (-np.pi, np.pi))
     reference_length = "l"
+    reference_mass = "m_p"
     framing = Framing(moving=(("geom", "cart"), ("geom", "bob")), front=("rod", "bob"))
     default_controller = "controlled_lagrangian"
     closed_loop_state = (1.0, 0.3)

@@ -81,11 +81,11 @@ def _uniform_rod_substitution(k, epsilon):
 TIP = GrowthFamily(
     "tip", "L1 grows with L1 - Lc1 and I1 held, so k9 -> 1 and k8 -> 0 (the thesis's assumption)",
     expected_order=1, grow=lambda p, L1: p.replace(L1=L1, Lc1=L1 - (p.L1 - p.Lc1)),
-    substitution=_tip_substitution)
+    substitution=_tip_substitution, rules={"Lc1": "L1 - e1"}, held={"e1": ("m", "L1 - Lc1")})
 UNIFORM_ROD = GrowthFamily(
     "uniform_rod", "link 1 stays a uniform rod: Lc1 = L1/2, I1 = m1 L1^2/12",
     expected_order=1, grow=lambda p, L1: p.replace(L1=L1, Lc1=L1 / 2, I1=p.m1 * L1 ** 2 / 12),
-    substitution=_uniform_rod_substitution)
+    substitution=_uniform_rod_substitution, rules={"Lc1": "L1/2", "I1": "m1*L1**2/12"})
 
 
 class PlanarArm(System):
@@ -95,6 +95,7 @@ class PlanarArm(System):
     families = (TIP, UNIFORM_ROD)
     growth_parameter = "L1"
     reference_length = "L2"
+    reference_mass = "m2"
     framing = Framing(moving=(("body", "link2"), ("geom", "bob")), anchors=((0.0, 0.0, 0.0),),
                       front=("link2", "bob"))
     #: shoulder-frame direction of link 1 at q1 = 0 (pendubot: down; two-link: +x)

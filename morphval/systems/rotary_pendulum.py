@@ -49,6 +49,7 @@ class RotaryPendulum(System):
     inputs = ("tau_RP",)
     state_ranges = ((-np.pi, np.pi), (-np.pi, np.pi))
     reference_length = "l"
+    reference_mass = "m_p"
     framing = Framing(moving=(("body", "pole"), ("geom", "bob")), rotary=True)
     target = CartPole
     growth_parameter = "R"
