@@ -122,13 +122,58 @@ def cmd_model(args) -> int:
 def cmd_crosscheck(args) -> int:
     from .checks import crosscheck
 
-    names = check_names(args.systems) or list(S.SYSTEMS)
     E.integer("--states", args.states, lo=1, hi=MAX_STATES)
     E.integer("--seed", args.seed, lo=0, hi=2 ** 32 - 1)
+    if args.mjcf:
+        return crosscheck_mjcf(args)
+    names = check_names(args.systems) or list(S.SYSTEMS)
     doc = crosscheck.run(names, states=args.states, seed=args.seed,
                          progress=lambda r: progress(f"  {r.name}: checked {r.states} states"))
     emit(doc, args.json, crosscheck.table(doc))
     return EXIT_OK if doc["passed"] else EXIT_FAILED
+
+
+def crosscheck_mjcf(args) -> int:
+    """``crosscheck --mjcf FILE``: an existing MJCF read into a description, its derived
+    equations against MuJoCo on that very file."""
+    from .mechanism import from_mjcf
+
+    if args.systems:
+        raise BadInput("crosscheck: give SYSTEM names or --mjcf FILE, not both")
+    doc = from_mjcf.crosscheck_file(args.mjcf, states=args.states, seed=args.seed)
+    table = (f"{doc['file']}: {doc['system']} ({', '.join(doc['coordinates'])}; inputs "
+             f"{', '.join(doc['inputs']) or 'none'})\n"
+             f"  M rel err {doc['mass_matrix_rel_err']:.1e}, bias {doc['bias_rel_err']:.1e}, "
+             f"B {doc['input_map_err']:.1e}, regenerated model {doc['regenerated_rel_err']:.1e} "
+             f"(tolerance {doc['tolerance']:g}): {'passed' if doc['passed'] else 'FAILED'}")
+    emit(doc, args.json, table)
+    return EXIT_OK if doc["passed"] else EXIT_FAILED
+
+
+def cmd_derive(args) -> int:
+    from .mechanism import from_mjcf, summary
+
+    if (args.system is None) == (args.mjcf is None):
+        raise BadInput("derive: give one SYSTEM or --mjcf FILE")
+    source = from_mjcf.read(args.mjcf) if args.mjcf else S.lookup(args.system)
+    rules = {}
+    for item in args.rule or []:
+        name, sep, expr = item.partition("=")
+        if not sep or not name.strip() or not expr.strip():
+            raise BadInput(f"--rule expects NAME=EXPRESSION, got {item!r}")
+        rules[name.strip()] = expr.strip()
+    if rules and not args.grow:
+        raise BadInput("--rule needs --grow P (the parameter the rules are written in)")
+    repeating = args.repeating.split(",") if args.repeating else None
+    if repeating is not None and len(repeating) != 3:
+        raise BadInput(f"--repeating expects LENGTH,MASS,GRAVITY, got {args.repeating!r}")
+    doc = summary.document(source, grow=args.grow, family=args.family, rules=rules,
+                           repeating=repeating)
+    if args.latex:
+        print(summary.latex(doc))
+        return EXIT_OK
+    emit(doc, args.json, summary.text(doc))
+    return EXIT_OK if doc.get("morphs", True) else EXIT_FAILED
 
 
 def cmd_errata(args) -> int:
@@ -316,8 +361,23 @@ def build_parser() -> argparse.ArgumentParser:
     add_system_file(p)
     p.add_argument("--states", type=int, default=100, help="random states per parameter set")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--mjcf", metavar="FILE", help="an existing planar MJCF, read into a description")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_crosscheck)
+
+    p = sub.add_parser("derive", parents=[common],
+                       help="equations, pi groups and the morph, derived from a description")
+    p.add_argument("system", nargs="?", metavar="SYSTEM")
+    add_system_file(p)
+    p.add_argument("--mjcf", metavar="FILE", help="an existing planar MJCF, read into a description")
+    p.add_argument("--grow", metavar="P", help="the growing length (default: the system's)")
+    p.add_argument("--family", help="the system's growth family (default: its first)")
+    p.add_argument("--rule", action="append", metavar="NAME=EXPR",
+                   help="with --grow: how a parameter scales with P (others held)")
+    p.add_argument("--repeating", metavar="L,M,G", help="repeating variables (length, mass, gravity)")
+    p.add_argument("--latex", action="store_true", help="the equations as LaTeX")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_derive)
 
     p = sub.add_parser("simulate", parents=[common], help="roll a system out, in MuJoCo or as the analytic ODE")
     add_system_arguments(p, "an initial coordinate, or its rate with the suffix _dot")

@@ -19,6 +19,7 @@ from morphval import systems as S
 from morphval.checks.derivation import is_zero
 from morphval.errors import InputError
 from morphval.mechanism import dimensions as dm
+from morphval.mechanism.system import DescribedSystem
 from morphval.mechanism.description import Hinge, Link, Mechanism, Parameter
 from morphval.systems.base import sympy_backend
 from morphval.systems.lagrange import Lagrangian
@@ -33,7 +34,7 @@ ASSUMED = {"pendubot": {"Lc2", "I2"}, "two_link": {"Lc2", "I2"}}
 
 
 def test_units_table_covers_the_thesis_systems():
-    assert set(UNITS) == set(S.SYSTEMS)
+    assert set(UNITS) == {n for n, c in S.SYSTEMS.items() if not issubclass(c, DescribedSystem)}
 
 
 @functools.lru_cache(maxsize=None)

@@ -24,6 +24,7 @@ from morphval.checks import derivation
 from morphval.errors import InputError
 from morphval.mechanism import dimensions as dm
 from morphval.mechanism import limit
+from morphval.mechanism.system import DescribedSystem
 from morphval.mechanism.derive import derive
 from morphval.mechanism.examples import CART_POLE, PENDUBOT, TWO_LINK
 from morphval.systems.base import sympy_backend
@@ -38,7 +39,8 @@ ARMS = ("pendubot", "two_link")
 
 
 def test_cases_are_the_thesis_morphs():
-    assert sorted(CASES) == sorted(MORPH_CASES)
+    thesis = [(n, f) for n, f in MORPH_CASES if not issubclass(S.lookup(n), DescribedSystem)]
+    assert sorted(CASES) == sorted(thesis)
 
 
 def family(name, family_name):

@@ -2,9 +2,11 @@
 
 (a) the generated MuJoCo model agrees with the derived M, C q' + G and B at random
 states (``crosscheck.check_system``), and places every mass centre where the
-derivation does; (b) the derived equations of the described cart-pole, pendubot and
-two-link arm are the thesis's (symbolically and numerically); (c) bad descriptions
-are InputErrors that name the fault.
+derivation does, for trees that exercise every option of every joint kind (numbers
+with a unit are parameters, so that the automatic dimensional analysis sees them);
+(b) the derived equations of the described cart-pole, pendubot and two-link arm are
+the thesis's (symbolically and numerically); (c) bad descriptions are InputErrors
+that name the fault.
 """
 import dataclasses
 
@@ -15,12 +17,14 @@ import sympy as sp
 
 from morphval import systems as S
 from morphval.checks import derivation
-from morphval.checks.crosscheck import MUJOCO_TOLERANCE, check_system
+from morphval.checks.crosscheck import (MUJOCO_TOLERANCE, RESCALE_TOLERANCE, check_system,
+                                        rescale_error)
 from morphval.errors import InputError
-from morphval.mechanism import (Actuator, Hinge, Link, Mechanism, Parameter, PointMass, Slide,
-                                as_system)
+from morphval.mechanism import (Actuator, Hinge, Link, Mechanism, Parameter, PointMass, Roll,
+                                Slide, Turntable, as_system)
 from morphval.mechanism.derive import mass_centres
 from morphval.mechanism.examples import CART_POLE, PENDUBOT, TWO_LINK
+from morphval.sim.plant import reduction
 from morphval.systems import mjcf_util as mu
 from morphval.systems.lagrange import coordinates
 
@@ -32,22 +36,65 @@ TREE = Mechanism(
     "tree_demo",
     parameters=(Parameter("m0", "kg", 1.5), Parameter("a", "m", 0.8), Parameter("b", "m", 0.5),
                 Parameter("m1", "kg", 0.7), Parameter("m2", "kg", 0.4),
-                Parameter("m3", "kg", 0.3), Parameter("g", "m/s^2", 9.81)),
+                Parameter("m3", "kg", 0.3), Parameter("d1", "N m s", 0.3),
+                Parameter("d2", "N s/m", 0.5), Parameter("g", "m/s^2", 9.81)),
     bodies=(PointMass("base", "m0"),
             Link("arm", length="a", mass="m1", com="a/3", inertia="m1*a**2/12"),
             Link("tip", length="b", mass="m2", com="b/2", inertia="m2*b^2/12"),
             Link("side", length="b", mass="m3", com=("-b/4", "b/10"), inertia="m3*b**2/20")),
     joints=(Slide("s", "world", "base", direction="pi/6"),
-            Hinge("q1", "base", "arm", zero="down", at=("a/4", "b/5"), damping=0.3, armature=0.02),
-            Slide("r", "arm", "tip", direction="pi/2", at="a/2", damping=0.5, armature=0.1),
+            Hinge("q1", "base", "arm", zero="down", at=("a/4", "b/5"), damping="d1",
+                  armature="m1*a**2/40"),
+            Slide("r", "arm", "tip", direction="pi/2", at="a/2", damping="d2", armature="m2/4"),
             Hinge("q3", "base", "side", zero="pi/3", sense="cw")),
     actuators=(Actuator("F", "s", gear=2.5), Actuator("tau3", "q3")))
+
+#: a ball with an off-centre mass rolling inside a bowl (a circular track, its zero down,
+#: counterclockwise; a damped, geared coordinate with armature) on a tilting link hinged
+#: off the origin
+BOWL = Mechanism(
+    "bowl_demo",
+    parameters=(Parameter("m1", "kg", 0.8), Parameter("a", "m", 0.6), Parameter("R", "m", 0.4),
+                Parameter("r_b", "m", 0.05), Parameter("m_b", "kg", 0.3),
+                Parameter("h", "m", 0.05, minimum=None), Parameter("d", "N m s", 0.05),
+                Parameter("g", "m/s^2", 9.81)),
+    bodies=(Link("bowl", length="a", mass="m1", com=("a/2", "-h"), inertia="m1*a**2/12"),
+            Link("ball", length=0, mass="m_b", com=("r_b/3", "r_b/4"), inertia="m_b*r_b**2/4")),
+    joints=(Hinge("tilt", "world", "bowl", zero="-pi/4", at=("a/5", "h")),
+            Roll("psi", "bowl", "ball", radius="r_b", surface="-h", track="R", zero="down",
+                 sense="ccw", side="inside", range=(-1.2, 1.2), damping="d",
+                 armature="m_b*r_b**2/5")),
+    actuators=(Actuator("T", "tilt"), Actuator("tau", "psi", gear=1.5)))
+
+#: a turntable (clockwise, at a stated zero, damped, with armature) whose arm has an
+#: off-axis mass centre and inertia; in its tip's plane a pendulum hinged off the tip,
+#: and a tilted slide carrying a link that carries a beam with a ball rolling under it
+CAROUSEL = Mechanism(
+    "carousel_demo",
+    parameters=(Parameter("m0", "kg", 0.9), Parameter("a", "m", 0.7), Parameter("b", "m", 0.3),
+                Parameter("m1", "kg", 0.2), Parameter("m2", "kg", 0.5), Parameter("m3", "kg", 0.4),
+                Parameter("m_b", "kg", 0.1), Parameter("r_b", "m", 0.03),
+                Parameter("d", "N m s", 0.2), Parameter("c", "N s/m", 0.4),
+                Parameter("g", "m/s^2", 9.81)),
+    bodies=(Link("arm", length="a", mass="m0", com=("a/2", "b/3"), inertia="m0*a**2/12"),
+            Link("bob", length="b/2", mass="m1", com="b/2"),
+            Link("carriage", length="b", mass="m2", com=("b/2", "b/10"), inertia="m2*b**2/10"),
+            Link("beam", length="b", mass="m3", com="b/2", inertia="m3*b**2/12"),
+            Link("ball", length=0, mass="m_b", com=0, inertia="2*m_b*r_b**2/5")),
+    joints=(Turntable("phi", "world", "arm", zero="pi/5", sense="cw", damping="d",
+                      armature="m0*a**2/20"),
+            Hinge("p", "arm", "bob", zero="down", at=("b/4", 0)),
+            Slide("s", "arm", "carriage", direction="pi/3", at=("-b/4", "b/5"), damping="c"),
+            Hinge("q", "carriage", "beam", zero="up", sense="cw", at=("b/3", "b/4")),
+            Roll("x", "beam", "ball", radius="r_b", surface="-b/20", side="inside",
+                 range=(0, 0.3))),
+    actuators=(Actuator("tau", "phi"), Actuator("f", "s", gear=2.0)))
 
 #: described mechanism -> (thesis system, thesis parameter -> description expression)
 THESIS = {"cart_pole_described": ("cart_pole", {}),
           "pendubot_described": ("pendubot", {}),
           "two_link_described": ("two_link", {"Lc2": "L2", "I2": 0})}
-MECHANISMS = {m.name: m for m in (CART_POLE, PENDUBOT, TWO_LINK, TREE)}
+MECHANISMS = {m.name: m for m in (CART_POLE, PENDUBOT, TWO_LINK, TREE, BOWL, CAROUSEL)}
 
 
 @pytest.fixture(scope="module")
@@ -91,8 +138,9 @@ def test_model_contract_and_mass_centres(classes, name, rng):
     system = cls(cls.Params.sample(rng))
     model = mu.compile_model(system.mjcf())
     n = len(cls.coordinates)
-    assert model.nq == model.nv == model.njnt == n
-    assert [model.joint(i).name for i in range(n)] == list(mech.coordinates)
+    spins = [j.spin_joint for j in mech.joints if isinstance(j, Roll)]
+    assert model.nq == model.nv == model.njnt == n + len(spins)
+    assert [model.joint(i).name for i in range(model.njnt)] == list(mech.coordinates) + spins
     assert [model.actuator(i).name for i in range(model.nu)] == list(mech.inputs)
     gears = [float(mech.expression(a.gear)) for a in mech.actuators]
     assert list(model.actuator_gear[:, 0]) == gears and not np.any(model.actuator_ctrllimited)
@@ -104,13 +152,13 @@ def test_model_contract_and_mass_centres(classes, name, rng):
     values = {p[k]: v for k, v in system.params.asdict().items()}
     centres = {b: sp.lambdify(q, sp.Matrix(c).xreplace(values)) for b, c in mass_centres(mech, q).items()}
     data = mujoco.MjData(model)
+    J = reduction(model, n)
     for _ in range(20):
-        data.qpos[:], _qd = system.random_state(rng)
+        q, _qd = system.random_state(rng)
+        data.qpos[:] = J @ q
         mujoco.mj_kinematics(model, data)
         for body, centre in centres.items():
-            x, y, z = data.body(body).xipos
-            assert np.allclose([x, z], np.ravel(centre(*data.qpos)), atol=1e-12)
-            assert abs(y) < 1e-12
+            assert np.allclose(data.body(body).xipos, np.ravel(centre(*q)), atol=1e-12)
 
 
 # ---- (b) the thesis's equations ------------------------------------------
@@ -162,9 +210,15 @@ def test_lagrangian_follows_the_given_symbols(classes):
     assert k in lag.T.free_symbols and sp.Symbol("L1", positive=True) not in lag.T.free_symbols
 
 
-def test_dimensionless_form_is_not_claimed(classes):
+def test_dimensionless_form_is_the_full_form_rescaled(classes, rng):
+    """Without growth the automatic dimensionless form is in plain dimensionless coordinates;
+    its accelerations are the full form's rescaled (the bar of ``crosscheck``)."""
     system = classes["pendubot_described"]()
-    assert not system.dimensionless_applies()
+    assert system.dimensionless_applies()
+    assert system.dimensionless_coordinates == ("q1", "q2")
+    for _ in range(10):
+        q, qd = system.random_state(rng)
+        assert rescale_error(system, q, qd, rng.uniform(-1, 1, 1)) <= RESCALE_TOLERANCE
 
 
 # ---- (c) bad descriptions -------------------------------------------------
@@ -208,6 +262,8 @@ BAD = [
     (dict(actuators=_with(A, 0, joint="q_1")), r"actuator 'u': joint: .*did you mean 'q1'"),
     (dict(gravity="L1"), r"gravity: must be an acceleration"),
     (dict(joints=()), r"at least one joint"),
+    (dict(bodies=(B[0], PointMass("link2", "m2"))),
+     r"joint 'q2': turns the point mass 'link2' about itself"),
 ]
 
 

@@ -64,9 +64,9 @@ def check_dimensionless(system: System) -> dict[str, bool]:
     """
     d, k, to_params, qn, qnd, terms, gamma = dimensionless_substitution(system)
     p = system.Params.symbols()
-    if hasattr(p, "Lc2"):  # the dimensionless arms have a point-mass second link
-        point = {p.Lc2: p.L2, p.I2: 0}
-        d = Lagrangian(d.q, d.qd, d.T.subs(point), d.V.subs(point), d.B)
+    assumed = system.dimensionless_assumptions(p)  # e.g. the arms' point-mass second link
+    if assumed:
+        d = Lagrangian(d.q, d.qd, d.T.subs(assumed), d.V.subs(assumed), d.B)
     e = system.equations("dimensionless", symbolic=True)
     E = sp.diag(*terms["E"])
     S_inv = sp.diag(*[1 / s for s in terms["S"]])
@@ -88,8 +88,7 @@ EPSILON = sp.Symbol("epsilon", positive=True)
 def growth_substitution(system: System, family: str):
     """The groups in terms of epsilon ~ 1/P (P = R or L1) under ``family``
     (``GrowthFamily.substitution``)."""
-    return system.growth_family(family).substitution(system.group_symbols("dimensionless"),
-                                                     EPSILON)
+    return system.growth_substitution(family, system.group_symbols("dimensionless"), EPSILON)
 
 
 def _in_target_coordinates(system: System, family: str):
@@ -113,13 +112,13 @@ def _in_target_coordinates(system: System, family: str):
 def check_morph(system: System, family: str) -> dict[str, bool]:
     """lim (epsilon -> 0) of the dimensionless form equals the code's morphed form,
     and the morphed form equals the target's dimensionless form (with the
-    target's mass ratio k1 = lim k1 k9^2 + k8 for the arms)."""
+    target's groups the limits ``System.morphed_values`` gives, such as the arms'
+    mass ratio k1 = lim k1 k9^2 + k8)."""
     parts, q, qd = _in_target_coordinates(system, family)
     k = system.group_symbols("dimensionless")
-    mass_ratio = {}
-    if hasattr(k, "k9"):
-        sub = growth_substitution(system, family)
-        mass_ratio = {k.k1: sp.limit((k.k1 * k.k9 ** 2 + k.k8).subs(sub), EPSILON, 0)}
+    sub = growth_substitution(system, family)
+    mass_ratio = {s: sp.limit(v.subs(sub), EPSILON, 0)
+                  for s, v in system.morphed_values(k, family).items()}
     m = system.equations("morphed", symbolic=True)
     morphed = {"M": m.mass_matrix(q), "Cqd": m.bias(q, qd) - m.gravity(q),
                "G": m.gravity(q), "B": m.input_matrix()}

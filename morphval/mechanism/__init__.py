@@ -1,13 +1,20 @@
-"""Any planar mechanism, from a description to the full-form checks.
+"""Any mechanism in a vertical plane (or turning on a turntable), from a description to
+the full-form checks.
 
-``description`` states a planar multibody tree (parameters with pint units,
-links and point masses, hinges and slides, actuators); ``derive`` gives its
-M, C q' + G and B by Lagrange; ``mjcf`` its MuJoCo model; ``system.as_system``
-makes it a ``System`` that ``checks.crosscheck`` can hold the two against.
+``description`` states a multibody tree (parameters with pint units, links and
+point masses, hinges, slides, rolling balls and turntables, actuators);
+``derive`` gives its M, C q' + G and B by Lagrange; ``mjcf`` its MuJoCo model;
+``system.described`` makes it a ``System`` with every form (``dimensions``: the
+Buckingham groups; ``limit``: the morph as a length grows) that ``checks.crosscheck``
+can hold against MuJoCo; ``from_mjcf`` reads an existing MJCF into a description;
+``summary`` is ``morphval derive``; ``examples`` describes the thesis's seven
+systems and four more.
 """
+from .. import systems as _systems  # noqa: F401 - first: the package's described systems need this one
 from .description import (DIRECTIONS, WORLD, Actuator, Hinge, Link, Mechanism, Parameter,
-                          PointMass, Slide)
-from .system import DescribedSystem, as_system
+                          PointMass, Roll, Slide, Turntable)
+from .system import DescribedSystem, as_system, described, growth
 
 __all__ = ["DIRECTIONS", "WORLD", "Actuator", "DescribedSystem", "Hinge", "Link", "Mechanism",
-           "Parameter", "PointMass", "Slide", "as_system"]
+           "Parameter", "PointMass", "Roll", "Slide", "Turntable", "as_system", "described",
+           "growth"]

@@ -1,66 +1,200 @@
 """The equations of motion of a described mechanism, by Lagrange (thesis eq 2.2).
 
-Forward kinematics in the plane (X right, Y up): the world frame is the origin
-with axis angle 0; a joint attaches its child at ``at`` in the parent's frame,
-a hinge turns the child's axis by zero +- q, a slide moves it by q along
-``direction`` (``description``). From the mass centres c_b and axis angles
-phi_b of every body,
+Forward kinematics. Every body lives in a vertical plane: the world's (3-D x
+right, z up, which are the description's X and Y; MuJoCo's axes) or, under a
+``Turntable``, a plane turning about the vertical; a plane of heading h has X
+axis e(h) = (cos h, sin h, 0) and Y axis e_z. A body's ``Frame`` (``frames``)
+is its origin (a 3-D ``Vector``), its axis angle psi in its plane and the
+plane's heading. Each joint places its child in the frame its parent offers
+(``description``):
 
-    T = sum_b (m_b |c_b'|^2 + I_b phi_b'^2) / 2,    V = sum_b m_b g Y(c_b),
+* a hinge turns the axis by zero +- q; a slide moves the origin q along
+  ``direction``; both attach the child at ``at``;
+* a roll puts the ball's centre on its track and turns the ball by rolling,
+  -q/R_o on a straight track (eq 3.1.15), (R + R_o)/R_o times the angle
+  travelled outside a circle (eq 3.2.16);
+* a turntable gives its arm the plane of heading zero +- q through the origin
+  (the arm along that plane's X); the arm offers its children the plane through
+  its tip turned a further +-pi/2, so that X is the tip's direction of travel.
 
-plus each joint's armature a_j q_j'^2 / 2, and the input map B from the
-actuators' virtual work: an actuator of gear k on joint j does dW = k u dq_j,
-so its column is k dq_j/dq. Joint damping d_j adds the generalized force
--d_j q_j' (``Lagrangian.damping``, the diagonal D). ``lagrange.Lagrangian`` turns
-these into M = d^2T/dq'dq' and C q' + G; ``coriolis`` writes C as a matrix by
-the Christoffel symbols of the first kind (Spong, Hutchinson & Vidyasagar,
-*Robot Modeling and Control*, eq 7.51):
+A ``Vector`` is a sum of terms c (cos(theta) e(h) + sin(theta) e_z): a length c
+at the angle theta in the plane of heading h. Its rate is again such a sum,
+and the dot product of two terms of one plane is c c' cos(theta - theta'),
+where sympy cancels theta - theta' to the relative coordinates by itself: the
+kinetic energy comes out in cos(q2), not in products of cos(q1) and
+cos(q1 + q2), and M needs little simplification.
+
+Energies. From each body's 3-D mass centre c_b and its angular velocity
+omega_b = h_b' e_z + psi_b' n_b, with n_b = X x Y its plane's normal
+(horizontal, so that |omega_b|^2 = h_b'^2 + psi_b'^2),
+
+    T = sum_b (m_b |c_b'|^2 + I_b |omega_b|^2) / 2,    V = sum_b m_b g z(c_b),
+
+plus each joint's armature a_j q_j'^2 / 2. I_b is the one centroidal inertia
+a description gives, taken isotropic, as MuJoCo's diaginertia (I, I, I) of
+``mjcf_util.rigid_inertia`` makes it. In a fixed plane a body turns about the
+normal alone, so the isotropy assumes nothing; only under a turntable does a
+body turn about two axes (the vertical and its plane's normal), and only there
+does I_b |omega_b|^2 rest on it. The input map B comes from the actuators'
+virtual work: an actuator of gear k on joint j does dW = k u dq_j, so its
+column is k dq_j/dq. Joint damping d_j adds the generalized force -d_j q_j'
+(``Lagrangian.damping``, the diagonal D). ``lagrange.Lagrangian`` turns these
+into M = d^2T/dq'dq' and C q' + G; ``coriolis`` writes C as a matrix by the
+Christoffel symbols of the first kind (Spong, Hutchinson & Vidyasagar, *Robot
+Modeling and Control*, eq 7.51):
 
     C_ij = sum_k (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) q'_k / 2.
 """
 from __future__ import annotations
 
-from ..systems.lagrange import Lagrangian, coordinates, rate, speed2
-from .description import WORLD, Hinge, Link, Mechanism
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from ..systems.lagrange import Lagrangian, coordinates, rate
+from .description import WORLD, Hinge, Link, Mechanism, Roll, Slide, Turntable
 
 
-def _rotate(angle, vector):
-    import sympy as sp
+def _sign(sense: str) -> int:
+    return 1 if sense == "ccw" else -1
 
-    a, b = vector
-    return [a * sp.cos(angle) - b * sp.sin(angle), a * sp.sin(angle) + b * sp.cos(angle)]
+
+@dataclass(frozen=True)
+class Vector:
+    """A 3-D vector: the sum of ``terms`` (c, theta, h), each c (cos(theta) e(h) + sin(theta)
+    e_z) with e(h) = (cos h, sin h, 0) (module docstring); terms of one (theta, h) merged."""
+
+    terms: tuple = ()
+
+    def __post_init__(self):
+        merged = {}
+        for c, theta, h in self.terms:
+            merged[theta, h] = merged.get((theta, h), 0) + c
+        kept = tuple((c, t, h) for (t, h), c in merged.items() if c != 0)
+        object.__setattr__(self, "terms", kept)
+
+    def __add__(self, other: "Vector") -> "Vector":
+        return Vector(self.terms + other.terms)
+
+    def rate(self, q, qd) -> "Vector":
+        """d/dt, with d e(h)/dt = h' e(h + pi/2)."""
+        import sympy as sp
+
+        out = []
+        for c, theta, h in self.terms:
+            out += [(rate(c, q, qd), theta, h), (c * rate(theta, q, qd), theta + sp.pi / 2, h),
+                    (c * sp.cos(theta) * rate(h, q, qd), 0, h + sp.pi / 2)]
+        return Vector(tuple(out))
+
+    def square(self):
+        """|v|^2: c c' cos(theta - theta') for two terms of one plane."""
+        import sympy as sp
+
+        total = 0
+        for i, (c, t, h) in enumerate(self.terms):
+            for k, (c2, t2, h2) in enumerate(self.terms[i:]):
+                dot = c * c2 * (sp.cos(t - t2) if h == h2 else
+                                sp.cos(t) * sp.cos(t2) * sp.cos(h - h2) + sp.sin(t) * sp.sin(t2))
+                total += dot if k == 0 else 2 * dot
+        return total
+
+    def cartesian(self) -> list:
+        """[x, y, z]."""
+        import sympy as sp
+
+        x = y = z = sp.Integer(0)
+        for c, t, h in self.terms:
+            x += c * sp.cos(t) * sp.cos(h)
+            y += c * sp.cos(t) * sp.sin(h)
+            z += c * sp.sin(t)
+        return [x, y, z]
+
+
+class Frame(NamedTuple):
+    """A body's frame: its ``origin``, its axis ``angle`` in its plane and the plane's
+    ``heading``."""
+
+    origin: Vector
+    angle: object
+    heading: object
+
+    def point(self, along, across) -> Vector:
+        """The point (along, across) of this frame."""
+        import sympy as sp
+
+        return self.origin + Vector(((along, self.angle, self.heading),
+                                     (across, self.angle + sp.pi / 2, self.heading)))
+
+    def turned(self, angle, origin: Vector | None = None) -> "Frame":
+        """A frame of the same plane with axis ``angle`` (and ``origin``)."""
+        return self._replace(angle=angle, origin=self.origin if origin is None else origin)
 
 
 def frames(mech: Mechanism, q) -> dict:
-    """Body name -> (origin [X, Y], axis angle) as sympy expressions of the coordinates q."""
+    """Body name -> its ``Frame``, sympy expressions of the coordinates q."""
     import sympy as sp
 
-    out = {WORLD: ([sp.Integer(0), sp.Integer(0)], sp.Integer(0))}
+    out = {WORLD: Frame(Vector(), sp.Integer(0), sp.Integer(0))}
     for j, qj in zip(mech.joints, q):
-        origin, phi = out[j.parent]
-        at = [mech.expression(v, f"joint {j.coordinate!r}: at") for v in mech.attach(j)]
-        point = [o + d for o, d in zip(origin, _rotate(phi, at))]
-        if isinstance(j, Hinge):
-            sign = 1 if j.sense == "ccw" else -1
-            out[j.child] = (point, phi + mech.expression(j.zero) + sign * qj)
-        else:
-            axis = phi + mech.expression(j.direction)
-            out[j.child] = ([point[0] + qj * sp.cos(axis), point[1] + qj * sp.sin(axis)], phi)
+        out[j.child] = _PLACE[type(j)](mech, j, qj, _offered(mech, out, j.parent))
     return out
 
 
-def mass_centres(mech: Mechanism, q) -> dict:
-    """Body name -> its mass centre [X, Y] in the coordinates q."""
+def _offered(mech: Mechanism, known: dict, name: str) -> Frame:
+    """The frame ``name`` offers its children: its own, or a turntable arm's tip plane."""
     import sympy as sp
 
-    centres = {}
-    for name, (origin, phi) in frames(mech, q).items():
-        if name == WORLD:
-            continue
-        body = mech.body(name)
-        com = [mech.expression(v) for v in body.centre] if isinstance(body, Link) else [0, 0]
-        centres[name] = [o + d for o, d in zip(origin, _rotate(phi, com))]
-    return centres
+    frame, joint = known[name], mech.parent_joint(name)
+    if not isinstance(joint, Turntable):
+        return frame
+    tip = frame.point(mech.expression(mech.body(name).length), 0)
+    return Frame(tip, sp.Integer(0), frame.heading + _sign(joint.sense) * sp.pi / 2)
+
+
+def _at(mech: Mechanism, j, parent: Frame) -> Vector:
+    where = f"joint {j.coordinate!r}: at"
+    return parent.point(*[mech.expression(v, where) for v in mech.attach(j)])
+
+
+def _hinge(mech, j: Hinge, q, parent: Frame) -> Frame:
+    angle = parent.angle + mech.expression(j.zero) + _sign(j.sense) * q
+    return parent.turned(angle, _at(mech, j, parent))
+
+
+def _slide(mech, j: Slide, q, parent: Frame) -> Frame:
+    travel = Vector(((q, parent.angle + mech.expression(j.direction), parent.heading),))
+    return parent.turned(parent.angle, _at(mech, j, parent) + travel)
+
+
+def _roll(mech, j: Roll, q, parent: Frame) -> Frame:
+    """The ball's centre and turn against the parent (``Roll``; eqs 3.1.5-3.1.6, 3.1.15 and
+    3.2.1-3.2.2, 3.2.16)."""
+    Ro, H = mech.expression(j.radius), mech.expression(j.surface)
+    side = 1 if j.side == "outside" else -1
+    if j.straight:
+        return parent.turned(parent.angle - side * q / Ro, parent.point(q, H + side * Ro))
+    zero, sense = j.circle
+    R, z = mech.expression(j.track), mech.expression(zero)
+    rho, travel = R + side * Ro, _sign(sense) * q
+    a, h = parent.angle, parent.heading
+    centre = parent.point(0, H) + Vector(((-R, a + z, h), (rho, a + z + travel, h)))
+    return parent.turned(a + side * rho * travel / Ro, centre)
+
+
+def _turntable(mech, j: Turntable, q, parent: Frame) -> Frame:
+    return parent._replace(heading=mech.expression(j.zero) + _sign(j.sense) * q)
+
+
+_PLACE = {Hinge: _hinge, Slide: _slide, Roll: _roll, Turntable: _turntable}
+
+
+def _centres(mech: Mechanism, known: dict) -> dict:
+    return {b.name: known[b.name].point(*[mech.expression(v) for v in b.centre])
+            if isinstance(b, Link) else known[b.name].origin for b in mech.bodies}
+
+
+def mass_centres(mech: Mechanism, q) -> dict:
+    """Body name -> its 3-D mass centre [x, y, z] (z up; (X, 0, Y) in the world's plane)."""
+    return {name: c.cartesian() for name, c in _centres(mech, frames(mech, q)).items()}
 
 
 def derive(mech: Mechanism) -> Lagrangian:
@@ -69,15 +203,16 @@ def derive(mech: Mechanism) -> Lagrangian:
 
     q, qd = coordinates(*mech.coordinates)
     f = frames(mech, q)
-    centres = mass_centres(mech, q)
+    centres = _centres(mech, f)
     g = mech.expression(mech.gravity)
     T = V = sp.Integer(0)
     for body in mech.bodies:
-        m = mech.expression(body.mass)
-        T += m * speed2(centres[body.name], q, qd) / 2
+        m, c = mech.expression(body.mass), centres[body.name]
+        T += m * c.rate(q, qd).square() / 2
         if isinstance(body, Link):
-            T += mech.expression(body.inertia) * rate(f[body.name][1], q, qd) ** 2 / 2
-        V += m * g * centres[body.name][1]
+            spin2 = rate(f[body.name].heading, q, qd) ** 2 + rate(f[body.name].angle, q, qd) ** 2
+            T += mech.expression(body.inertia) * spin2 / 2
+        V += m * g * c.cartesian()[2]
     for j, v in zip(mech.joints, qd):
         T += mech.expression(j.armature) * v ** 2 / 2
     columns = [[mech.expression(a.gear) * sp.diff(q[mech.coordinates.index(a.joint)], qi)
@@ -88,11 +223,12 @@ def derive(mech: Mechanism) -> Lagrangian:
 
 
 def coriolis(lag: Lagrangian):
-    """C(q, q') from the Christoffel symbols of M (module docstring): C q' = bias - G."""
+    """C(q, q') from the Christoffel symbols of M (module docstring): C q' = bias - G;
+    expanded, not simplified (M already is, and a check simplifies differences)."""
     import sympy as sp
 
     M, q, qd = lag.mass_matrix, lag.q, lag.qd
     n = len(q)
-    return sp.Matrix(n, n, lambda i, j: sp.simplify(sum(
+    return sp.Matrix(n, n, lambda i, j: sp.factor_terms(sp.expand(sum(
         (M[i, j].diff(q[k]) + M[i, k].diff(q[j]) - M[j, k].diff(q[i])) * qd[k]
-        for k in range(n)) / 2))
+        for k in range(n)) / 2)))

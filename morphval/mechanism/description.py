@@ -1,4 +1,4 @@
-"""A declarative description of a planar multibody tree (frozen dataclasses).
+"""A declarative description of a multibody tree in a vertical plane (frozen dataclasses).
 
 A ``Mechanism`` names its parameters (each a symbol with a pint unit), its
 bodies (rigid ``Link``s and ``PointMass``es), the joints that join each body
@@ -25,10 +25,25 @@ attributes of those names; an actuator may have a ``gear`` (its column of B
 is gear times the joint's). A link's ``com`` is a distance along its axis or
 (along, across).
 
-A value (length, mass, com, inertia, at, zero, direction) is a number in SI
-units, a parameter's name or an expression of parameters (``"L1/2"``,
-``"m1*L1**2/12"``, ``"pi/2"``) of the right dimension. Everything is checked
-on construction and a bad description raises ``InputError`` naming the part.
+Two joints leave the plain hinge and slide:
+
+* ``Roll``: a ball (the child, a rigid body with its frame at the ball's
+  centre) rolls without slip on a track fixed in the parent; the coordinate is
+  the distance along a straight track or the angle about a circular track's
+  centre, and the ball's orientation follows from rolling (thesis eqs 3.1.15,
+  3.2.16). Its MuJoCo model needs a second, tied joint (the ball's spin) after
+  every coordinate, so a rolling ball is a leaf and its joint the last one;
+* ``Turntable``: a hinge about the world's vertical carrying a horizontal arm
+  (a ``Link``) (thesis section 4.2). The arm's children live in the vertical
+  plane through the arm's tip normal to the arm, in that plane's own
+  coordinates (X along the tip's velocity as the coordinate grows, Y up), and
+  are described there by the plain joints; their kinematics are 3-D.
+
+A value (length, mass, com, inertia, at, zero, direction, radius, surface,
+track) is a number in SI units, a parameter's name or an expression of
+parameters (``"L1/2"``, ``"m1*L1**2/12"``, ``"pi/2"``) of the right dimension.
+Everything is checked on construction and a bad description raises
+``InputError`` naming the part.
 """
 from __future__ import annotations
 
@@ -47,9 +62,12 @@ WORLD = "world"
 DIRECTIONS = {"right": "0", "+X": "0", "up": "pi/2", "+Y": "pi/2", "left": "pi",
               "-X": "pi", "down": "-pi/2", "-Y": "-pi/2"}
 SENSES = ("ccw", "cw")
+#: the side of its track a rolling ball is on (``Roll.side``)
+SIDES = ("outside", "inside")
+STRAIGHT = "straight"
 #: names a parameter may not take: Params' methods, sympy's pi, the world
 RESERVED = {"names", "describe", "symbols", "replace", "asdict", "sample", "derive", "check",
-            "pi", WORLD, "self"}
+            "pi", WORLD, STRAIGHT, "self"}
 _EXPRESSION = re.compile(r"^[A-Za-z0-9_+\-*/^(). ]+$")
 
 
@@ -128,6 +146,83 @@ class Slide:
 
 
 @dataclass(frozen=True)
+class Roll:
+    """A ball rolling without slip on a track fixed in its parent: the child's frame has
+    its origin at the ball's centre and turns with the ball.
+
+    The track passes through the point (0, ``surface``) of the parent's frame, where
+    the coordinate is zero. ``track="straight"``: the track runs along the parent's
+    axis and the coordinate [m] is the ball's distance along it, so that with ``side``
+    ``"outside"`` (the ball on the +across side) the centre is at (q, surface + R_o)
+    and the ball turns by -q/R_o against the parent (thesis eqs 3.1.5-3.1.6, 3.1.15:
+    the beam with surface H). ``track`` a length R: a circle of radius R whose centre
+    lies R from that point, opposite the direction ``zero`` (an angle from the
+    parent's axis, default ``"up"``); the coordinate [rad] is the angle alpha of the
+    ball's centre about the circle's centre, alpha = zero - q (``sense`` ``"cw"``, the
+    default: at the top the ball moves toward the parent's +axis as q grows, as on the
+    straight track) or zero + q (``"ccw"``). ``side`` ``"outside"``: the centre is
+    R + R_o from the circle's, the ball turns by +(R + R_o)/R_o (alpha - zero) against
+    the parent (eqs 3.2.1-3.2.2, 3.2.16: the arc with surface H, R); ``"inside"``
+    (a bowl): R - R_o and -(R - R_o)/R_o (alpha - zero). Both follow from the contact
+    point's velocity being the track's. A straight track's ``"inside"`` is its -across
+    side; ``zero`` and ``sense`` apply to a circular track only.
+    """
+
+    coordinate: str
+    parent: str
+    child: str
+    radius: Value
+    surface: Value = 0.0
+    track: Value = STRAIGHT
+    zero: Value | None = None
+    sense: str | None = None
+    side: str = "outside"
+    range: tuple = (-0.5, 0.5)
+    damping: Value = 0.0
+    armature: Value = 0.0
+
+    @property
+    def straight(self) -> bool:
+        return isinstance(self.track, str) and self.track.strip() == STRAIGHT
+
+    @property
+    def circle(self) -> tuple:
+        """(zero, sense) of a circular track, with their defaults ("up", "cw")."""
+        return ("up" if self.zero is None else self.zero, self.sense or "cw")
+
+    @property
+    def spin_joint(self) -> str:
+        """The name of the ball's tied spin joint in the MuJoCo model."""
+        return f"{self.child}_spin"
+
+
+@dataclass(frozen=True)
+class Turntable:
+    """A hinge about the world's vertical (3-D z, up) carrying a horizontal arm.
+
+    The child is a ``Link``, the arm, pointing at the angle ``zero`` + q (``sense``
+    ``"ccw"`` seen from above) or ``zero`` - q (``"cw"``) from +X, its ``com``
+    (along the arm, up). Its children hang in the vertical plane through the arm's
+    tip normal to the arm, in that plane's coordinates: origin the tip, X the
+    horizontal tangent along the tip's velocity as q grows, Y up (``at`` of a joint
+    whose parent is the arm is measured there, default the tip itself). With R the
+    arm's length and phi its angle, the tip is at R (cos phi, sin phi, 0) and X is
+    (-sin phi, cos phi, 0) for ``"ccw"`` (thesis section 4.2, Figure 4.3). A body
+    under a turntable turns about two axes, the vertical and its plane's normal, so
+    its one ``inertia`` is taken isotropic there (``derive``), as MuJoCo's is.
+    """
+
+    coordinate: str
+    parent: str
+    child: str
+    zero: Value = 0.0
+    sense: str = "ccw"
+    range: tuple = (-math.pi, math.pi)
+    damping: Value = 0.0
+    armature: Value = 0.0
+
+
+@dataclass(frozen=True)
 class Actuator:
     """An input: a force (slide) or torque (hinge) of ``gear`` per unit on ``joint``'s coordinate."""
 
@@ -138,7 +233,8 @@ class Actuator:
 
 @dataclass(frozen=True)
 class Mechanism:
-    """A planar multibody tree; joints listed depth first (the coordinates' order)."""
+    """A multibody tree (planar, or 3-D through a ``Turntable``); joints listed depth
+    first (the coordinates' order)."""
 
     name: str
     parameters: tuple
@@ -181,11 +277,18 @@ class Mechanism:
         """``value`` (number, parameter name or expression) as a sympy expression."""
         return expression(value, self.symbols(), where)
 
+    def parent_joint(self, body: str):
+        """The joint whose child is ``body`` (None for the world)."""
+        return next((j for j in self.joints if j.child == body), None)
+
     def attach(self, joint):
-        """The attachment point (along, across) of ``joint`` in its parent's frame."""
+        """The attachment point (along, across) of a hinge or slide in its parent's frame
+        (for a turntable arm's children, in the plane at its tip: default the tip)."""
         if joint.at is not None:
             return tuple(joint.at) if isinstance(joint.at, (tuple, list)) else (joint.at, 0.0)
         parent = None if joint.parent == WORLD else self.body(joint.parent)
+        if isinstance(self.parent_joint(joint.parent), Turntable):
+            return (0.0, 0.0)
         return (parent.length if isinstance(parent, Link) else 0.0, 0.0)
 
 

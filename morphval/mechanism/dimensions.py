@@ -21,7 +21,9 @@ dimensionless". This module is that process.
    and an angle kept, time is t/gamma, T and V are divided by E0, an input by its
    unit (a force by m_ref g, a torque by m_ref g L_ref). Lagrange's equation (2.2)
    in these variables is the dimensional one with each row divided by the unit of
-   its generalized force (E0 over the coordinate's unit; a joint damping D becomes
+   its generalized force (E0 over the coordinate's unit; V is taken from its value at
+   q = 0, since a constant exerts no force and may carry numbers of any unit, such
+   as the height of a file's base; a joint damping D becomes
    c_i c_j D_ij / (E0 gamma)), as the thesis divides
    "the first equation by m R_o^2 ..." and multiplies by gamma^2. Every parameter is
    replaced by (its group) x (its repeating monomial); that no repeating variable
@@ -464,7 +466,8 @@ def dimensionless(lagrangian: Lagrangian, parameters, coordinate_units,
     state = {**{q: ci * x for q, ci, x in zip(lagrangian.q, c, qn)},
              **{v: ci * x / gamma for v, ci, x in zip(lagrangian.qd, c, qnd)}}
     T = trig_normal(to_groups(lagrangian.T.xreplace(state) / E0, where="kinetic energy T"))
-    V = trig_normal(to_groups(lagrangian.V.xreplace(state) / E0, where="potential energy V"))
+    V0 = lagrangian.V.xreplace({q: 0 for q in lagrangian.q})  # a constant: no force, any unit
+    V = trig_normal(to_groups((lagrangian.V - V0).xreplace(state) / E0, where="potential energy V"))
     B = sp.Matrix(lagrangian.B)
     input_units = tuple(_input_unit(B[:, j], j, c, E0, sub, reference) for j in range(B.shape[1]))
     Bn = sp.Matrix(B.shape[0], B.shape[1], lambda i, j: to_groups(

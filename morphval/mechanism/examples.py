@@ -1,30 +1,124 @@
-"""Three thesis systems written as descriptions (the tests hold them to the thesis).
+"""The thesis's seven systems, and four more, written as descriptions.
 
-``CART_POLE`` (section 4.1, eqs 4.1.1-4.1.8): a point-mass cart on a slide x and
-a massless rod with a bob, theta from upright, clockwise. ``PENDUBOT`` (section
-5.1, eqs 5.1.1-5.1.16): two rigid links, q1 counterclockwise from down, the
-shoulder actuated; the second link general (Lc2, I2). ``TWO_LINK`` (section 6.1,
-eqs 6.1.1-6.1.20 with the point-mass second link): q1 from +X, both joints
-actuated. Parameter names and defaults are the thesis's (Appendices C, E, F).
+Each thesis system's description has its parameters (names, units, defaults,
+lower bounds: its ``Params``), coordinates and inputs, so that the equations
+compare entry by entry (``tests/test_mechanism_thesis.py`` holds them to the
+hand-written full forms and to each system's ``lagrangian``):
+
+* ``BALL_BEAM`` (section 3.1, eqs 3.1.5-3.1.6, 3.1.15, 3.1.26-3.1.28): the
+  beam a link on the hinge theta, its centroidal inertia J_beam - m_B l_beam^2
+  and its mass centre l_beam across it; the ball rolls on its surface H above
+  the pivot, r along it;
+* ``BALL_ARC`` (section 3.2, eqs 3.2.1-3.2.2, 3.2.16, 3.2.26-3.2.28): the
+  same with a circular track of radius R whose top is H above the pivot, phi
+  clockwise about its centre;
+* ``CART_POLE`` (section 4.1, eqs 4.1.1-4.1.8): a point-mass cart on a slide x
+  and a massless rod with a bob, theta from upright, clockwise;
+  ``CART_POLE_FA`` (section 6.4) adds the torque tau_theta on theta;
+* ``ROTARY_PENDULUM`` (section 4.2, eqs 4.2.1-4.2.8): a turntable arm R with
+  its mass m_a at the tip, the pendulum in the tip's plane, theta from upright
+  toward increasing phi;
+* ``PENDUBOT`` (section 5.1, eqs 5.1.1-5.1.16): two rigid links, q1
+  counterclockwise from down, the shoulder actuated, the second link general
+  (Lc2, I2); ``TWO_LINK`` (section 6.1, eqs 6.1.1-6.1.20 with the point-mass
+  second link): q1 from +X, both joints actuated.
+
+Four systems the thesis does not treat, with thesis-like defaults:
+``ACROBOT`` (the pendubot actuated at the elbow, ``examples/acrobot.py``),
+``THREE_LINK`` (a shoulder-driven three-link arm, whose L1 grows toward a
+double inverted pendulum on a cart), ``ROTARY_DOUBLE_PENDULUM`` (a Furuta
+pendulum with two links, whose R grows toward the same) and that target,
+``CART_DOUBLE_POLE``.
 """
 from __future__ import annotations
 
-from .description import Actuator, Hinge, Link, Mechanism, Parameter, PointMass, Slide
+import math
+
+from .description import (Actuator, Hinge, Link, Mechanism, Parameter, PointMass, Roll, Slide,
+                          Turntable)
 
 G = Parameter("g", "m/s^2", 9.81, doc="acceleration of gravity")
 
-CART_POLE = Mechanism(
-    "cart_pole_described", title="inverted pendulum cart, described",
-    parameters=(Parameter("m_c", "kg", 0.44, doc="mass of the cart"),
+
+# ---- chapter 3: the ball on a beam and on an arc ---------------------------
+def _ball():
+    """The ball's parameters (``ball_beam``'s defaults: a 30 mm steel ball)."""
+    return (Parameter("m", "kg", 0.11, doc="mass of the ball"),
+            Parameter("R_o", "m", 0.015, doc="radius of the ball"),
+            Parameter("J_B", "kg m^2", 1.0e-5, doc="centroidal inertia of the ball"),
+            Parameter("H", "m", 0.01, minimum=None,
+                      doc="rotation point to track surface (may be negative)"))
+
+
+def _track(name: str, J: str, m: str, l: str):
+    """A track on the hinge theta at the origin: inertia J about the pivot, mass m with
+    its centre l above the pivot (V = m g l cos(theta), eqs 3.1.28 and 3.2.28)."""
+    return Link(name, length=0, mass=m, com=(0, l), inertia=f"{J} - {m}*{l}**2")
+
+
+BALL_BEAM = Mechanism(
+    "ball_beam_described", title="ball and beam, described",
+    parameters=_ball() + (
+        Parameter("J_beam", "kg m^2", 0.05, doc="inertia of the beam about its rotation point"),
+        Parameter("m_B", "kg", 0.6, doc="mass of the beam"),
+        Parameter("l_beam", "m", 0.01, minimum=None,
+                  doc="rotation point to the beam's centre of mass (up +)"), G),
+    bodies=(_track("beam", "J_beam", "m_B", "l_beam"),
+            Link("ball", length=0, mass="m", com=0, inertia="J_B")),
+    joints=(Hinge("theta", parent="world", child="beam"),
+            Roll("r", parent="beam", child="ball", radius="R_o", surface="H")),
+    actuators=(Actuator("tau_BB", joint="theta"),))
+
+BALL_ARC = Mechanism(
+    "ball_arc_described", title="ball and arc, described",
+    parameters=_ball() + (
+        Parameter("R", "m", 0.5, doc="radius of the arc"),
+        Parameter("J_arc", "kg m^2", 0.05, doc="inertia of the arc about its rotation point"),
+        Parameter("m_a", "kg", 0.6, doc="mass of the arc"),
+        Parameter("l_arc", "m", 0.01, minimum=None,
+                  doc="rotation point to the arc's centre of mass (up +)"), G),
+    bodies=(_track("arc", "J_arc", "m_a", "l_arc"),
+            Link("ball", length=0, mass="m", com=0, inertia="J_B")),
+    joints=(Hinge("theta", parent="world", child="arc"),
+            Roll("phi", parent="arc", child="ball", radius="R_o", surface="H", track="R",
+                 range=(-math.pi / 2, math.pi / 2))),
+    actuators=(Actuator("tau_BA", joint="theta"),))
+
+
+# ---- chapter 4: carts and the rotary pendulum ------------------------------
+def _cart_pole(name: str, title: str, actuators: tuple) -> Mechanism:
+    return Mechanism(
+        name, title=title,
+        parameters=(Parameter("m_c", "kg", 0.44, doc="mass of the cart"),
+                    Parameter("m_p", "kg", 0.14, doc="mass of the pendulum bob"),
+                    Parameter("l", "m", 0.215, doc="length of the pendulum"), G),
+        bodies=(PointMass("cart", mass="m_c"),
+                Link("pole", length="l", mass="m_p", com="l")),
+        joints=(Slide("x", parent="world", child="cart", direction="right"),
+                Hinge("theta", parent="cart", child="pole", zero="up", sense="cw")),
+        actuators=actuators)
+
+
+CART_POLE = _cart_pole("cart_pole_described", "inverted pendulum cart, described",
+                       (Actuator("tau_IPC", joint="x"),))
+CART_POLE_FA = _cart_pole("cart_pole_fa_described",
+                          "fully actuated inverted pendulum cart, described",
+                          (Actuator("F", joint="x"), Actuator("tau_theta", joint="theta")))
+
+ROTARY_PENDULUM = Mechanism(
+    "rotary_pendulum_described", title="rotary pendulum, described",
+    parameters=(Parameter("m_a", "kg", 0.44, doc="mass of the arm, a point mass at its tip"),
                 Parameter("m_p", "kg", 0.14, doc="mass of the pendulum bob"),
+                Parameter("R", "m", 1.0, doc="radius of the arm"),
                 Parameter("l", "m", 0.215, doc="length of the pendulum"), G),
-    bodies=(PointMass("cart", mass="m_c"),
+    bodies=(Link("arm", length="R", mass="m_a", com="R"),
             Link("pole", length="l", mass="m_p", com="l")),
-    joints=(Slide("x", parent="world", child="cart", direction="right"),
-            Hinge("theta", parent="cart", child="pole", zero="up", sense="cw")),
-    actuators=(Actuator("tau_IPC", joint="x"),))
+    joints=(Turntable("phi", parent="world", child="arm"),
+            Hinge("theta", parent="arm", child="pole", zero="up", sense="cw")),
+    actuators=(Actuator("tau_RP", joint="phi"),))
 
 
+# ---- chapters 5 and 6: the arms --------------------------------------------
 def _arm_parameters(m1, L1, Lc1, I1, m2, L2, *second):
     return (Parameter("m1", "kg", m1, doc="mass of link 1"),
             Parameter("L1", "m", L1, doc="length of link 1"),
@@ -36,18 +130,23 @@ def _arm_parameters(m1, L1, Lc1, I1, m2, L2, *second):
             Parameter("L2", "m", L2, doc="length of link 2"), *second, G)
 
 
-PENDUBOT = Mechanism(
-    "pendubot_described", title="pendubot, described",
-    parameters=_arm_parameters(
-        2.0, 2.0, 1.0, 0.667, 1.0, 0.5,
-        Parameter("Lc2", "m", 0.5, doc="elbow to the centre of mass of link 2"),
-        Parameter("I2", "kg m^2", 0.0, minimum=0, inclusive=True,
-                  doc="centroidal inertia of link 2")),
-    bodies=(Link("link1", length="L1", mass="m1", com="Lc1", inertia="I1"),
-            Link("link2", length="L2", mass="m2", com="Lc2", inertia="I2")),
-    joints=(Hinge("q1", parent="world", child="link1", zero="down"),
-            Hinge("q2", parent="link1", child="link2")),
-    actuators=(Actuator("u", joint="q1"),))
+def _two_links(name: str, title: str, actuated: tuple) -> Mechanism:
+    """The pendubot's arm (Appendix E), driven at the joints ``actuated``."""
+    return Mechanism(
+        name, title=title,
+        parameters=_arm_parameters(
+            2.0, 2.0, 1.0, 0.667, 1.0, 0.5,
+            Parameter("Lc2", "m", 0.5, doc="elbow to the centre of mass of link 2"),
+            Parameter("I2", "kg m^2", 0.0, minimum=0, inclusive=True,
+                      doc="centroidal inertia of link 2")),
+        bodies=(Link("link1", length="L1", mass="m1", com="Lc1", inertia="I1"),
+                Link("link2", length="L2", mass="m2", com="Lc2", inertia="I2")),
+        joints=(Hinge("q1", parent="world", child="link1", zero="down"),
+                Hinge("q2", parent="link1", child="link2")),
+        actuators=tuple(Actuator("u", joint=q) for q in actuated))
+
+
+PENDUBOT = _two_links("pendubot_described", "pendubot, described", ("q1",))
 
 TWO_LINK = Mechanism(
     "two_link_described", title="two-link manipulator, described",
@@ -58,4 +157,81 @@ TWO_LINK = Mechanism(
             Hinge("q2", parent="link1", child="link2")),
     actuators=(Actuator("u1", joint="q1"), Actuator("u2", joint="q2")))
 
-EXAMPLES = {m.name: m for m in (CART_POLE, PENDUBOT, TWO_LINK)}
+
+# ---- beyond the thesis -----------------------------------------------------
+#: The acrobot: the pendubot's arm, parameters and defaults, with the elbow torque u
+#: (on the relative q2, so B = [0, 1]^T) as its only input; ``examples/acrobot.py``.
+ACROBOT = _two_links("acrobot_described", "acrobot, described", ("q2",))
+
+
+def _pole_links(first: str, m1: str, l1: str, m2: str, l2: str, **first_joint) -> tuple:
+    """Two massless rods with bobs m1 at l1 and m2 at l2: theta1 from upright, clockwise
+    (toward +X, as the cart-pole's theta), theta2 relative to it, clockwise."""
+    bodies = (Link("pole1", length=l1, mass=m1, com=l1), Link("pole2", length=l2, mass=m2, com=l2))
+    joints = (Hinge("theta1", parent=first, child="pole1", zero="up", sense="cw", **first_joint),
+              Hinge("theta2", parent="pole1", child="pole2", sense="cw"))
+    return bodies, joints
+
+
+def _double_pole_parameters(first: tuple) -> tuple:
+    """The cart-pole's bob and rod (Appendix C) for both links, after ``first``."""
+    return first + (Parameter("m1", "kg", 0.14, doc="mass of the first bob"),
+                    Parameter("l1", "m", 0.215, doc="length of the first rod"),
+                    Parameter("m2", "kg", 0.14, doc="mass of the second bob"),
+                    Parameter("l2", "m", 0.215, doc="length of the second rod"), G)
+
+
+_CART_POLES = _pole_links("cart", "m1", "l1", "m2", "l2")
+#: A double inverted pendulum on a cart (no thesis counterpart): the cart m_c on the
+#: slide x and two point-mass links, theta1 from upright and theta2 relative, both
+#: clockwise as the cart-pole's theta; the cart force F. Defaults: the cart-pole's cart,
+#: and its bob and rod for each link (Appendix C). The limit of ``THREE_LINK`` (L1 ->
+#: infinity) and of ``ROTARY_DOUBLE_PENDULUM`` (R -> infinity).
+CART_DOUBLE_POLE = Mechanism(
+    "cart_double_pole_described", title="double inverted pendulum cart, described",
+    parameters=_double_pole_parameters((Parameter("m_c", "kg", 0.44, doc="mass of the cart"),)),
+    bodies=(PointMass("cart", mass="m_c"),) + _CART_POLES[0],
+    joints=(Slide("x", parent="world", child="cart", direction="right"),) + _CART_POLES[1],
+    actuators=(Actuator("F", joint="x"),))
+
+_ARM_POLES = _pole_links("arm", "m1", "l1", "m2", "l2")
+#: A rotary double pendulum (a Furuta pendulum with two links; no thesis counterpart):
+#: the rotary pendulum's arm R with its tip mass m_a on a turntable phi, and in the
+#: tip's plane two point-mass links, theta1 from upright toward increasing phi (the
+#: rotary pendulum's theta) and theta2 relative; the arm torque tau. Defaults: the
+#: rotary pendulum's arm (Appendix D.5, m_a the cart-pole's cart) and the cart-pole's
+#: bob and rod for each link.
+ROTARY_DOUBLE_PENDULUM = Mechanism(
+    "rotary_double_pendulum_described", title="rotary double pendulum, described",
+    parameters=_double_pole_parameters((
+        Parameter("m_a", "kg", 0.44, doc="mass of the arm, a point mass at its tip"),
+        Parameter("R", "m", 1.0, doc="radius of the arm"))),
+    bodies=(Link("arm", length="R", mass="m_a", com="R"),) + _ARM_POLES[0],
+    joints=(Turntable("phi", parent="world", child="arm"),) + _ARM_POLES[1],
+    actuators=(Actuator("tau", joint="phi"),))
+
+#: A three-link arm driven at the shoulder (no thesis counterpart): q1 counterclockwise
+#: from down (the pendubot's), q2 and q3 relative, counterclockwise; link 1 general
+#: (m1, L1, Lc1, I1), links 2 and 3 massless rods with tip masses (m2 at L2, m3 at L3);
+#: the shoulder torque u. Defaults: the pendubot's (Appendix E), its second link repeated
+#: as the third. As L1 grows, as the pendubot's (section 5.1.4), it tends to a double
+#: inverted pendulum on a cart (``CART_DOUBLE_POLE``, theta_i = -q_(i+1)).
+THREE_LINK = Mechanism(
+    "three_link_described", title="three-link arm driven at the shoulder, described",
+    parameters=_arm_parameters(2.0, 2.0, 1.0, 0.667, 1.0, 0.5,
+                               Parameter("m3", "kg", 1.0, doc="mass of link 3"),
+                               Parameter("L3", "m", 0.5, doc="length of link 3")),
+    bodies=(Link("link1", length="L1", mass="m1", com="Lc1", inertia="I1"),
+            Link("link2", length="L2", mass="m2", com="L2"),
+            Link("link3", length="L3", mass="m3", com="L3")),
+    joints=(Hinge("q1", parent="world", child="link1", zero="down"),
+            Hinge("q2", parent="link1", child="link2"),
+            Hinge("q3", parent="link2", child="link3")),
+    actuators=(Actuator("u", joint="q1"),))
+
+#: the seven thesis systems' descriptions, by the thesis system's name
+THESIS = {"ball_beam": BALL_BEAM, "ball_arc": BALL_ARC, "cart_pole": CART_POLE,
+          "rotary_pendulum": ROTARY_PENDULUM, "pendubot": PENDUBOT, "two_link": TWO_LINK,
+          "cart_pole_fa": CART_POLE_FA}
+EXAMPLES = {m.name: m for m in (*THESIS.values(), ACROBOT, THREE_LINK, ROTARY_DOUBLE_PENDULUM,
+                                CART_DOUBLE_POLE)}

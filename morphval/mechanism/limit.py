@@ -637,7 +637,8 @@ def joint_units(mech) -> tuple:
 
 def _rightward(mech, coordinate: str, star) -> int:
     """+1 if the tip of ``coordinate``'s link moves toward +X as it grows at q* (others
-    at 0), -1 toward -X; +1 where the motion is vertical or the joint not a hinge."""
+    at 0), -1 toward -X; +1 where the motion is vertical or the joint not a hinge (a
+    turntable's arm: rho along the tip's travel as its angle grows)."""
     import sympy as sp
 
     from .derive import frames
@@ -648,8 +649,7 @@ def _rightward(mech, coordinate: str, star) -> int:
     if type(joint) is not Hinge or not isinstance(child, Link):
         return 1
     q, _ = coordinates(*mech.coordinates)
-    frame = frames(mech, q)[child.name]
-    tip_x = frame[0][0] + mech.expression(child.length) * sp.cos(frame[1])
+    tip_x = frames(mech, q)[child.name].point(mech.expression(child.length), 0).cartesian()[0]
     i = mech.coordinates.index(coordinate)
     at = {qj: (star if j == i else 0) for j, qj in enumerate(q)}
     v = sp.diff(tip_x, q[i]).xreplace(at).xreplace({p.symbol(): p.default for p in mech.parameters})

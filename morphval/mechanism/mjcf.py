@@ -1,24 +1,45 @@
 """The MuJoCo model of a described mechanism at numeric parameter values.
 
-It obeys the model contract (docs/contracts.md section 3): the joints are the
-coordinates in the description's (depth-first) order, sign and unit; each
-body's frame is its description frame (origin at its joint, x along its axis,
-the thesis's plane MuJoCo's x-z plane), turned from its parent's by the
-hinge's zero angle about (0, -1, 0) (``mjcf_util.CCW``), with a hinge axis
-CCW or CW as its sense; a link carries its mass at ``com`` with centroidal
-inertia max(I, ``mjcf_util.point_inertia``(m, L)), a point mass the point
-inertia at its origin (L the mechanism's longest link); joints carry their
-damping and armature; the actuators are unlimited motors with the described
-gear (1 by default) on their joints; ``mjcf_util.new_model`` sets the
-options. The model sees only geometry, masses and inertias: no equation.
+It obeys the model contract (docs/contracts.md section 3): the first joints are
+the coordinates in the description's (depth-first) order, sign and unit; a
+rolling ball adds one more, its spin, which validation makes the very last
+joint (the roll is the last joint and its ball a leaf), tied to the roll's
+coordinate by a joint equality (``mjcf_util.tie``). Each body's MuJoCo frame is
+its description frame: origin at its joint, x along its axis, its plane the
+frame's x-z plane. The world's plane is MuJoCo's x-z plane; a child is placed
+by ``pos`` and ``xyaxes`` in the plane its parent offers (``_Offered``), a hinge's
+axis CCW or CW as its sense (``mjcf_util.CCW``), a slide's along its direction.
+
+* A turntable is a hinge about the world's z (+z for ``"ccw"``), its arm's body
+  turned by ``zero`` about z with the arm along x; the arm offers its children
+  the plane at its tip whose x is the tip's direction of travel and z is up.
+* A roll is built as the thesis systems' ``joint`` variants are: on a straight
+  track the ball's body sits at the centre's height with a slide along the
+  track (``BallBeam.mjcf``); on a circular one it sits at the circle's centre
+  with a hinge about it, the ball's centre R +- R_o away (``BallArc.mjcf``).
+  Either way a ``<ball>_spin`` hinge at the ball's centre is tied to the
+  coordinate so that the ball turns by rolling: spin = -side q/R_o on the
+  straight track, spin = sense side (R/R_o) q on the circle, where the hinge
+  already turns the ball by sense q (side +1 outside, -1 inside; sense +1 ccw).
+
+A link carries its mass at ``com`` with centroidal inertia max(I,
+``mjcf_util.point_inertia``(m, L)) as an isotropic diaginertia, a point mass the
+point inertia at its origin (L the mechanism's longest link); joints carry
+their damping and armature (the spin neither); the actuators are unlimited
+motors with the described gear (1 by default) on their joints;
+``mjcf_util.new_model`` sets the options. The model sees only geometry, masses
+and inertias: no equation.
 """
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
+
+import numpy as np
 
 from ..errors import InputError
 from ..systems import mjcf_util as mu
-from .description import WORLD, Hinge, Link, Mechanism
+from .description import WORLD, Hinge, Link, Mechanism, Roll, Slide, Turntable
 
 
 def _number(mech: Mechanism, value, values: dict, where: str) -> float:
@@ -37,6 +58,32 @@ def scale(mech: Mechanism, values: dict) -> float:
     return max([x for x in lengths if x > 0], default=1.0)
 
 
+class _Offered(NamedTuple):
+    """The plane a body offers its children, in the body's MuJoCo frame: origin, X, Y."""
+
+    origin: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+
+    def at(self, along, across) -> tuple:
+        return tuple(self.origin + along * self.x + across * self.y)
+
+    def placed(self, along, across, angle) -> dict:
+        """``pos`` and ``xyaxes`` of a frame at (along, across) with axis ``angle``."""
+        x = math.cos(angle) * self.x + math.sin(angle) * self.y
+        return dict(pos=self.at(along, across), xyaxes=tuple(x) + tuple(-np.cross(self.x, self.y)))
+
+
+def _offered(mech: Mechanism, name: str, num) -> _Offered:
+    joint = mech.parent_joint(name)
+    if isinstance(joint, Turntable):
+        arm = num(mech.body(name).length, f"body {name!r}: length")
+        sense = 1.0 if joint.sense == "ccw" else -1.0
+        return _Offered(np.array([arm, 0.0, 0.0]), np.array([0.0, sense, 0.0]),
+                        np.array([0.0, 0.0, 1.0]))
+    return _Offered(np.zeros(3), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+
+
 def build(mech: Mechanism, values: dict):
     """The PyMJCF root of ``mech`` with parameters ``values`` (name -> SI number)."""
     num = lambda v, where: _number(mech, v, values, where)  # noqa: E731
@@ -45,46 +92,106 @@ def build(mech: Mechanism, values: dict):
     elements, joints = {WORLD: root.worldbody}, {}
     for j in mech.joints:
         w = f"joint {j.coordinate!r}"
-        along, across = (num(v, f"{w}: at") for v in mech.attach(j))
-        pos = (along, 0.0, across)
         passive = dict(damping=num(j.damping, f"{w}: damping"),
                        armature=num(j.armature, f"{w}: armature"))
-        if isinstance(j, Hinge):
-            zero = num(j.zero, f"{w}: zero")
-            body = elements[j.parent].add("body", name=j.child, pos=pos,
-                                          axisangle=mu.CCW + (zero,))
-            axis = mu.CCW if j.sense == "ccw" else mu.CW
-            joints[j.coordinate] = body.add("joint", name=j.coordinate, type="hinge", axis=axis,
-                                            **passive)
-        else:
-            d = num(j.direction, f"{w}: direction")
-            body = elements[j.parent].add("body", name=j.child, pos=pos)
-            joints[j.coordinate] = body.add("joint", name=j.coordinate, type="slide",
-                                            axis=(math.cos(d), 0.0, math.sin(d)), **passive)
+        build_joint = _BUILD[type(j)]
+        body, joints[j.coordinate], centre = build_joint(
+            root, elements[j.parent], _offered(mech, j.parent, num), mech, j, num, passive)
         elements[j.child] = body
-        _inertial(mech, body, mech.body(j.child), num, L)
+        _inertial(mech, body, mech.body(j.child), num, L, centre)
+        if not isinstance(j, Roll):
+            _visuals(body, mech.body(j.child), num, L)
     for a in mech.actuators:
         mu.motor(root, a.name, joints[a.joint], gear=num(a.gear, f"actuator {a.name!r}: gear"))
     return root
 
 
-def _inertial(mech, element, body, num, L) -> None:
+def _hinge(root, parent, plane, mech, j: Hinge, num, passive):
+    w = f"joint {j.coordinate!r}"
+    at = [num(v, f"{w}: at") for v in mech.attach(j)]
+    body = parent.add("body", name=j.child, **plane.placed(*at, num(j.zero, f"{w}: zero")))
+    axis = mu.CCW if j.sense == "ccw" else mu.CW
+    return body, body.add("joint", name=j.coordinate, type="hinge", axis=axis, **passive), (0, 0, 0)
+
+
+def _slide(root, parent, plane, mech, j: Slide, num, passive):
+    w = f"joint {j.coordinate!r}"
+    at = [num(v, f"{w}: at") for v in mech.attach(j)]
+    body = parent.add("body", name=j.child, **plane.placed(*at, 0.0))
+    d = num(j.direction, f"{w}: direction")
+    joint = body.add("joint", name=j.coordinate, type="slide", axis=(math.cos(d), 0.0, math.sin(d)),
+                     **passive)
+    return body, joint, (0, 0, 0)
+
+
+def _turntable(root, parent, plane, mech, j: Turntable, num, passive):
+    z = num(j.zero, f"joint {j.coordinate!r}: zero")
+    body = parent.add("body", name=j.child,
+                      xyaxes=(math.cos(z), math.sin(z), 0.0, -math.sin(z), math.cos(z), 0.0))
+    axis = (0, 0, 1) if j.sense == "ccw" else (0, 0, -1)
+    return body, body.add("joint", name=j.coordinate, type="hinge", axis=axis, **passive), (0, 0, 0)
+
+
+def _roll(root, parent, plane, mech, j: Roll, num, passive):
+    w = f"joint {j.coordinate!r}"
+    Ro, H = num(j.radius, f"{w}: radius"), num(j.surface, f"{w}: surface")
+    side = 1.0 if j.side == "outside" else -1.0
+    if j.straight:
+        body = parent.add("body", name=j.child, **plane.placed(0.0, H + side * Ro, 0.0))
+        joint = body.add("joint", name=j.coordinate, type="slide", axis=(1, 0, 0), **passive)
+        centre, ratio = (0.0, 0.0, 0.0), -side / Ro
+        lo, hi = j.range
+        mu.visual(parent, type="capsule", fromto=plane.at(lo, H - side * 0.1 * Ro)
+                  + plane.at(hi, H - side * 0.1 * Ro), size=(0.1 * Ro,), rgba=(0.7, 0.6, 0.4, 1))
+    else:
+        zero, sense = j.circle
+        R, z = num(j.track, f"{w}: track"), num(zero, f"{w}: zero")
+        rho, turn = R + side * Ro, 1.0 if sense == "ccw" else -1.0
+        c = (-R * math.cos(z), H - R * math.sin(z))
+        body = parent.add("body", name=j.child, **plane.placed(*c, 0.0))
+        joint = body.add("joint", name=j.coordinate, type="hinge",
+                         axis=mu.CCW if sense == "ccw" else mu.CW, **passive)
+        centre, ratio = (rho * math.cos(z), 0.0, rho * math.sin(z)), turn * side * R / Ro
+        normal = np.cross(plane.x, plane.y)
+        mu.visual(parent, type="cylinder", size=(R,), rgba=(0.7, 0.6, 0.4, 1 if side > 0 else 0.3),
+                  fromto=tuple(np.array(plane.at(*c)) - 0.03 * normal)
+                  + tuple(np.array(plane.at(*c)) + 0.03 * normal))
+    spin = body.add("joint", name=j.spin_joint, type="hinge", axis=mu.CCW, pos=centre)
+    mu.tie(root, spin, joint, ratio)
+    mu.visual(body, type="sphere", pos=centre, size=(Ro,), rgba=(0.8, 0.2, 0.2, 1))
+    return body, joint, centre
+
+
+_BUILD = {Hinge: _hinge, Slide: _slide, Roll: _roll, Turntable: _turntable}
+
+
+def _inertial(mech, element, body, num, L, origin) -> None:
+    """Mass and isotropic centroidal inertia, the frame's origin at ``origin`` of the element."""
     w = f"body {body.name!r}"
     m = num(body.mass, f"{w}: mass")
     if m < 0:
         raise InputError(f"{w}: mass", f"must be >= 0, got {m:g}")
     if not isinstance(body, Link):
-        mu.point_mass(element, (0, 0, 0), m, L)
-        mu.visual(element, type="sphere", size=(0.06 * L,), rgba=(0.8, 0.2, 0.2, 1))
+        mu.point_mass(element, origin, m, L)
         return
     length, inertia = (num(getattr(body, f), f"{w}: {f}") for f in ("length", "inertia"))
     if length < 0 or inertia < 0:
         raise InputError(w, f"length and inertia must be >= 0, got {length:g} and {inertia:g}")
     along, across = (num(v, f"{w}: com") for v in body.centre)
-    size = length if length > 0 else L
-    mu.rigid_inertia(element, (along, 0, across), m, max(inertia, mu.point_inertia(m, size)))
+    pos = tuple(np.add(origin, (along, 0, across)))
+    floor = mu.point_inertia(m, length if length > 0 else L)
+    mu.rigid_inertia(element, pos, m, max(inertia, floor))
+
+
+def _visuals(element, body, num, L) -> None:
+    """A capsule along a link and a sphere at its mass centre (or at a point mass)."""
+    if not isinstance(body, Link):
+        mu.visual(element, type="sphere", size=(0.06 * L,), rgba=(0.8, 0.2, 0.2, 1))
+        return
+    length = num(body.length, f"body {body.name!r}: length")
+    along, across = (num(v, f"body {body.name!r}: com") for v in body.centre)
     if length > 0:
         mu.visual(element, type="capsule", fromto=(0, 0, 0, length, 0, 0),
                   size=(0.02 * length,), rgba=(0.3, 0.5, 0.8, 1))
-    mu.visual(element, type="sphere", pos=(along, 0, across), size=(0.04 * size,),
+    mu.visual(element, type="sphere", pos=(along, 0, across), size=(0.04 * (length or L),),
               rgba=(0.8, 0.2, 0.2, 1))

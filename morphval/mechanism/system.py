@@ -1,114 +1,403 @@
-"""A described mechanism as a ``System`` subclass: the full form from its derivation.
+"""A described mechanism as a ``System``: every form from its description.
 
-``as_system(mechanism)`` builds a Params dataclass from the parameters
-(``systems.base.param``, as ``planar_arm.arm_params``) and a System whose
-``mass_matrix``, ``coriolis_matrix`` (Christoffel form, ``derive.coriolis``, plus
-the joints' damping D, so that C q' + G is what ``sim.plant`` reads as MuJoCo's
-bias less its passive force),
-``gravity`` and ``input_matrix`` are the derived expressions: lambdified for
-the numpy backend, substituted for the sympy one. ``lagrangian`` is the
-derivation itself and ``mjcf`` the model of ``mechanism.mjcf``. The
-dimensionless and morphed forms are not derived (``check_dimensionless``
-says so), and the class is not registered: ``morphval.systems.register`` it.
+``described(mechanism, ...)`` makes a System subclass whose
+
+* full form is the derivation (``derive.derive``): M, the Christoffel C
+  (``derive.coriolis``) plus the joints' damping D (so that C q' + G is what
+  ``sim.plant`` reads as MuJoCo's bias less its passive force), G and B;
+* dimensionless form is the automatic one (``dimensions.dimensionless``: the
+  Buckingham groups ``pi_<p>`` of the repeating variables L_ref, m_ref, g;
+  time t/gamma) in the coordinates the morph chooses (``limit``): a hinge
+  whose lever grows is rho = (q - q*) / scale with scale = sign L_ref / P,
+  every other coordinate its dimensionless self (an angle, or a length over
+  L_ref). Lagrange's equation in those coordinates has rows that are the
+  generalized forces on them, so the Scaling of ``systems.base`` is
+  S = 1/scale, E = scale / (m_ref L_ref^2), s_u = factor / (input unit), with
+  factor sign L_ref / P for an input on the grown hinge alone (the torque over
+  its lever, a force along rho) and 1 otherwise;
+* morphed form is its target's dimensionless form at ``target_params``: the
+  target is a described system stated beside it, whose equations the tests
+  hold to the limit ``limit.morph`` finds (its cart mass ``m_c`` the limit's).
+
+Everything symbolic is derived on first use and cached, so that defining the
+classes (importing ``morphval.systems``) stays cheap. ``as_system`` is the
+plain case: no growth, no target.
 """
 from __future__ import annotations
 
+import functools
+import sys
+import types
 from dataclasses import make_dataclass
 
 import numpy as np
 
-from ..systems.base import Framing, ParameterError, Params, System, param
-from ..systems.lagrange import Lagrangian
+from ..errors import InputError
+from ..systems.base import Framing, GrowthFamily, Params, System, param
 from . import mjcf as mjcf_mod
-from . import units
-from .derive import coriolis, derive
-from .description import Mechanism
+from .description import Hinge, Link, Mechanism, Slide
+
+#: the name of a target's cart-mass parameter (one per morphed hinge)
+CART_MASS = "m_c"
 
 
-def params_class(mech: Mechanism) -> type[Params]:
-    """The frozen Params dataclass of ``mech``'s parameters."""
+def params_class(mech: Mechanism, module: str = __name__, name: str | None = None) -> type[Params]:
+    """The frozen Params dataclass of ``mech``'s parameters (``name``: its class name)."""
     fields = [(p.name, float, param(float(p.default), p.unit, p.doc or p.name,
                                     minimum=p.minimum, inclusive=p.inclusive))
               for p in mech.parameters]
-    name = "".join(w.capitalize() for w in mech.name.split("_")) + "Params"
+    name = name or _camel(mech.name) + "Params"
     cls = make_dataclass(name, fields, bases=(Params,), frozen=True)
     cls.__doc__ = f"Parameters of the described mechanism {mech.name!r} (SI units)."
-    cls.__module__ = __name__
+    cls.__module__ = module
     return cls
 
 
+def _camel(name: str) -> str:
+    return "".join(w.capitalize() for w in name.split("_"))
+
+
+# ---- the symbolic work, once per mechanism ---------------------------------
+@functools.lru_cache(maxsize=None)
+def derivation(mech: Mechanism):
+    """``derive.derive(mech)``, cached."""
+    from .derive import derive
+
+    return derive(mech)
+
+
+@functools.lru_cache(maxsize=None)
+def full_form(mech: Mechanism) -> dict:
+    """M, C (+ D), G, B of the derivation as sympy matrices in the parameter symbols."""
+    from .derive import coriolis
+
+    lag = derivation(mech)
+    return {"M": lag.mass_matrix, "C": coriolis(lag) + lag.damping, "G": lag.gravity, "B": lag.B}
+
+
+def gravity_parameter(mech: Mechanism) -> str:
+    """The parameter that is g (the mechanism's gravity, a parameter's name)."""
+    g = mech.gravity
+    if not (isinstance(g, str) and g in mech.symbols()):
+        raise InputError(f"mechanism {mech.name!r}: gravity",
+                         f"must name a parameter for the dimensional analysis, got {g!r}")
+    return g
+
+
+@functools.lru_cache(maxsize=None)
+def analysis(cls) -> types.SimpleNamespace:
+    """The dimensionless form of ``cls`` (a ``described`` class) in its morph coordinates:
+    the groups, the coordinates (``limit.Coordinate``), the input factors and the
+    matrices M_n, C_n (+ D_n), G_n, B_n in the groups' symbols (module docstring)."""
+    import sympy as sp
+
+    from ..systems.lagrange import Lagrangian, coordinates
+    from . import dimensions, limit
+    from .derive import coriolis
+
+    mech = cls.mechanism
+    repeating = (cls.reference_length, cls.reference_mass, gravity_parameter(mech))
+    params = [(p.name, p.unit) for p in mech.parameters]
+    dim = dimensions.dimensionless(derivation(mech), params, limit.joint_units(mech), repeating)
+    if cls.families:
+        lim = _limit(cls, cls.families[0].name)
+        coords, factors = lim.coordinates, lim.inputs
+    else:
+        lim = None
+        coords = tuple(limit.Coordinate(n, str(q), None, 1, s)
+                       for n, q, s in zip(dim.coordinates, dim.q, dim.coordinate_scales))
+        factors = (sp.Integer(1),) * len(mech.actuators)
+    eps = {limit.epsilon(): dim.reference["length"] / dim.symbols[cls.growth_parameter]} \
+        if cls.families else {}
+    rho, rho_d = coordinates(*cls.dimensionless_coordinates)
+    swap, J = {}, []
+    for c, qn, vn, r, v, unit in zip(coords, dim.q, dim.qd, rho, rho_d, dim.coordinate_scales):
+        k = dim.to_groups(c.scale / unit)  # q_n = (q* + scale rho) / unit
+        J.append(k)
+        swap.update({qn: (0 if c.star is None else c.star) + k * r, vn: k * v})
+    J = sp.diag(*J)
+    B = J * dim.input_matrix * sp.diag(*[1 / dim.to_groups(f.xreplace(eps)) for f in factors])
+    D = dim.lagrangian.damping
+    lag = Lagrangian(rho, rho_d, dim.T.xreplace(swap), dim.V.xreplace(swap), B,
+                     None if D is None else J * D.xreplace(swap) * J)
+    C = coriolis(lag) + (lag.damping if lag.damping is not None else sp.zeros(len(rho)))
+    return types.SimpleNamespace(dim=dim, limit=lim, coordinates=coords, factors=factors, eps=eps,
+                                 groups=dim.groups, M=lag.mass_matrix, C=C, G=lag.gravity, B=lag.B)
+
+
+# ---- the System ------------------------------------------------------------
+def _lazy_form(matrix, symbols, args: int):
+    """A static function (p, *state, xp) of a lazily derived matrix: ``matrix(cls)`` gives
+    it, ``symbols(cls)`` the parameter (or group) symbols it is written in; numpy by
+    lambdify, sympy by substitution of the symbols and the state."""
+    cache = {}
+
+    def form(cls, p, *rest):
+        import sympy as sp
+
+        *state, xp = rest
+        if cls not in cache:
+            expr, syms, q = matrix(cls)
+            cache[cls] = (expr, syms, q, sp.lambdify([syms] + q[:args], expr, "numpy"))
+        expr, syms, q, numeric = cache[cls]
+        names = [str(s) for s in syms]
+        if xp.name == "sympy":
+            swap = {s: getattr(p, n) for s, n in zip(syms, names)}
+            for symbols_, values in zip(q, state):
+                swap.update(zip(symbols_, values))
+            return expr.xreplace(swap)
+        out = numeric([getattr(p, n) for n in names], *state)
+        return np.broadcast_to(np.asarray(out, dtype=float), expr.shape)
+    return form
+
+
+def _full(key: str, args: int):
+    def matrix(cls):
+        lag = derivation(cls.mechanism)
+        return full_form(cls.mechanism)[key], list(cls.mechanism.symbols().values()), \
+            [list(lag.q), list(lag.qd)]
+    return _lazy_form(matrix, None, args)
+
+
+def _dimensionless(key: str, args: int):
+    def matrix(cls):
+        import sympy as sp
+
+        a = analysis(cls)
+        rho, rho_d = [sp.Symbol(n, real=True) for n in cls.dimensionless_coordinates], \
+            [sp.Symbol(f"{n}_d", real=True) for n in cls.dimensionless_coordinates]
+        return getattr(a, key), [g.symbol for g in a.groups], [rho, rho_d]
+    return _lazy_form(matrix, None, args)
+
+
+class _Bound:
+    """A lazily derived form as a static method of each class that inherits it."""
+
+    def __init__(self, form):
+        self.form = form
+
+    def __get__(self, obj, owner):
+        return functools.partial(self.form, owner)
+
+
 class DescribedSystem(System):
-    """Base of the classes ``as_system`` makes (``mechanism`` and ``derivation`` set)."""
+    """Base of the classes ``described`` makes (``mechanism`` set; module docstring)."""
 
     mechanism: Mechanism = None
-    derivation: Lagrangian = None
+    #: {coordinate: q*} overriding the morph's upright configuration
+    morph_star: dict | None = None
 
-    def check_dimensionless(self):
-        raise ParameterError("form", f"the dimensionless form of the described mechanism "
-                             f"{self.name!r} is not derived yet; only the full form exists")
+    mass_matrix = _Bound(_full("M", 1))
+    coriolis_matrix = _Bound(_full("C", 2))
+    gravity = _Bound(_full("G", 1))
+    input_matrix = _Bound(_full("B", 0))
+    mass_matrix_n = _Bound(_dimensionless("M", 1))
+    coriolis_matrix_n = _Bound(_dimensionless("C", 2))
+    gravity_n = _Bound(_dimensionless("G", 1))
+    input_matrix_n = _Bound(_dimensionless("B", 0))
+
+    @classmethod
+    def lagrangian(cls, p):
+        """The derivation (``derive.derive``) in the parameter symbols ``p``."""
+        from ..systems.lagrange import Lagrangian
+
+        lag = derivation(cls.mechanism)
+        swap = {s: getattr(p, n) for n, s in cls.mechanism.symbols().items()}
+        return Lagrangian(lag.q, lag.qd, lag.T.xreplace(swap), lag.V.xreplace(swap),
+                          lag.B.xreplace(swap),
+                          None if lag.damping is None else lag.damping.xreplace(swap))
 
     def mjcf(self, variant: str = "joint"):
         """The PyMJCF model of the description at these parameters (``mechanism.mjcf``)."""
         self.check_variant(variant)
         return mjcf_mod.build(self.mechanism, self.params.asdict())
 
+    # ---- dimensionless form ------------------------------------------------
+    @classmethod
+    def groups(cls, p, xp):
+        """The automatic groups pi_<p> (``dimensions.pi_groups``) and gamma = sqrt(L_ref/g)."""
+        a = analysis(cls)
+        out = {g.name: _value(g.expression, cls, p, xp) for g in a.groups}
+        out["gamma"] = _value(a.dim.gamma, cls, p, xp)
+        return out
 
-def _form(expr, symbols: list, args: list):
-    """A function (p, *state, xp) of a derived Matrix: numpy via lambdify, sympy by
-    substitution of the parameter symbols and the state."""
+    @classmethod
+    def scaling_terms(cls, p, xp):
+        """S = 1/scale, q0 = q* (0 where kept), E = scale/(m_ref L_ref^2), s_u = factor/unit."""
+        a = analysis(cls)
+        m, L = (cls.mechanism.symbols()[n] for n in (cls.reference_mass, cls.reference_length))
+        scales = [c.scale for c in a.coordinates]
+        return dict(S=[_value(1 / s, cls, p, xp) for s in scales],
+                    q0=[_value(0 if c.star is None else c.star, cls, p, xp) for c in a.coordinates],
+                    E=[_value(s / (m * L ** 2), cls, p, xp) for s in scales],
+                    s_u=[_value(f.xreplace(a.eps) / u, cls, p, xp)
+                         for f, u in zip(a.factors, a.dim.input_units)])
+
+    # ---- morphing ----------------------------------------------------------
+    def morphed_group_names(self):
+        return tuple(self.target.groups(self.target.Params.symbols(), _sympy()).keys() - {"gamma"})
+
+    def morphed_groups(self, family=None):
+        return self.target_system(family).dimensionless_groups()
+
+    def equations(self, form="full", *, symbolic=False, family=None):
+        """As ``System.equations``; the morphed form is the target's dimensionless form."""
+        if form != "morphed":
+            return super().equations(form, symbolic=symbolic, family=family)
+        self.check_form(form)
+        target = self.target_system(family) if not symbolic else self.target()
+        e = target.equations("dimensionless", symbolic=symbolic)
+        e.system, e.form = self.name, "morphed"
+        return e
+
+    def growth_substitution(self, family, k, epsilon) -> dict:
+        """The groups under ``family`` from its rules (``limit``'s step 1), in ``k``'s symbols."""
+        from . import limit
+
+        a = analysis(type(self))
+        growth = limit._growth(a.dim, limit.family_of(self, family))[0]
+        renamed = _renamed(growth, _by_name(k))
+        return {g: v.xreplace({limit.epsilon(): epsilon}) for g, v in renamed.items()}
+
+    def morphed_values(self, k, family=None):
+        """The target's cart-mass group pi_m_c is the limit's cart ratio (``limit.CartMass``)."""
+        import sympy as sp
+
+        lim = _limit(type(self), self.family(family))
+        names = _by_name(k)
+        return {sp.Symbol(f"pi_{CART_MASS}", real=True): _renamed(c.ratio, names)
+                for c in lim.cart_masses[:1]}
+
+    def target_params(self, family=None):
+        """The target's parameters: those it shares by name, and the cart mass ``m_c`` the
+        limit leaves (``limit.CartMass``) under ``family``."""
+        values = self.params.asdict()
+        shared = {n: values[n] for n in self.target.Params.names() if n in values}
+        lim = _limit(type(self), self.family(family))
+        if lim.cart_masses:
+            mass = lim.cart_masses[0].mass
+            symbols = self.mechanism.symbols()
+            shared[CART_MASS] = float(mass.xreplace({symbols[n]: v for n, v in values.items()}))
+        return self.target.Params(**shared)
+
+
+@functools.lru_cache(maxsize=None)
+def _limit(cls, family: str):
+    from . import limit
+
+    repeating = (cls.reference_length, cls.reference_mass, gravity_parameter(cls.mechanism))
+    return limit.morph_mechanism(cls.mechanism, limit.family_of(cls(), family), repeating,
+                                 cls.morph_star)
+
+
+def _by_name(k) -> dict:
+    """Symbol name -> the symbol of the namespace ``k``."""
+    return {n: v for n, v in vars(k).items()}
+
+
+def _renamed(x, names: dict):
+    """``x`` (an expression, or a dict of them) with every symbol replaced by the one of
+    ``names`` that has its name (the checks' symbols carry other assumptions)."""
+    if isinstance(x, dict):
+        return {names.get(str(a), a): _renamed(b, names) for a, b in x.items()}
+    return x.xreplace({s: names[str(s)] for s in x.free_symbols if str(s) in names})
+
+
+def _sympy():
+    from ..systems.base import sympy_backend
+
+    return sympy_backend()
+
+
+def _value(expr, cls, p, xp):
+    """A parameter expression at ``p``: numbers for numpy, substituted symbols for sympy."""
     import sympy as sp
 
-    names = [str(s) for s in symbols]
-    numeric = sp.lambdify([symbols] + args, expr, "numpy")
-    shape = expr.shape
-
-    def form(p, *rest):
-        *state, xp = rest
-        if xp.name == "sympy":
-            swap = {s: getattr(p, n) for s, n in zip(symbols, names)}
-            for syms, values in zip(args, state):
-                swap.update(zip(syms, values))
-            return expr.xreplace(swap)
-        out = numeric([getattr(p, n) for n in names], *state)
-        return np.broadcast_to(np.asarray(out, dtype=float), shape)
-    return staticmethod(form)
+    expr = sp.sympify(expr)
+    swap = {s: getattr(p, n) for n, s in cls.mechanism.symbols().items() if s in expr.free_symbols}
+    out = expr.xreplace(swap)
+    return out if xp.name == "sympy" else float(out)
 
 
-def as_system(mech: Mechanism) -> type[System]:
-    """A System subclass for ``mech``: full-form equations derived by Lagrange, the model
-    generated from the same description (module docstring)."""
+# ---- making the classes ----------------------------------------------------
+def growth(name: str, parameter: str, doc: str, expected_order: int, rules=None, held=None):
+    """A ``GrowthFamily`` of a described system, its ``grow`` from its rules
+    (``limit.Family.grow``)."""
+    from .limit import Family
+
+    rule = Family(name, parameter, dict(rules or {}), dict(held or {}), doc)
+
+    def grow(p, P):
+        return type(p)(**rule.grow(p.asdict(), P))
+    return GrowthFamily(name, doc, expected_order, grow, None, dict(rules or {}), dict(held or {}))
+
+
+def _dimensionless_names(mech: Mechanism, grown: str | None) -> tuple:
+    """rho for the hinge whose link has the growing length (the morph's choice), rho for
+    a cart's slide x, <name>_n for another slide; an angle keeps its name."""
+    out = []
+    for j in mech.joints:
+        child = mech.body(j.child)
+        lever = grown is not None and isinstance(child, Link) and not isinstance(j, Slide) \
+            and grown in {str(s) for s in mech.expression(child.length).free_symbols}
+        if lever or (isinstance(j, Slide) and j.coordinate == "x"):
+            out.append("rho")
+        elif isinstance(j, Slide) or getattr(j, "straight", False):
+            out.append(f"{j.coordinate}_n")
+        else:
+            out.append(j.coordinate)
+    return tuple(out)
+
+
+def described(mech: Mechanism, *, name: str | None = None, title: str | None = None,
+              section: str = "", reference_length: str | None = None,
+              reference_mass: str | None = None, grow: str | None = None, families=(),
+              target: type | None = None, target_signs=None, star=None, module: str | None = None,
+              **attrs) -> type[System]:
+    """A System subclass for ``mech`` (module docstring).
+
+    ``reference_length``/``reference_mass``: the repeating variables (default: the last
+    length and mass parameters); ``grow``: the growing length P, with ``families``
+    (``growth``) and ``target`` (a ``described`` class with a cart mass ``m_c`` per
+    morphed hinge) and ``target_signs`` (default all +1); ``star``: {coordinate: q*};
+    ``module``: the module the class belongs to (default: the caller's, so that a
+    file given to ``systems.load_file`` registers it); ``attrs``: other System class
+    attributes (``default_controller``, ``closed_loop_state``, ...).
+    """
+    from . import units
+
     if not isinstance(mech, Mechanism):
-        from ..errors import InputError
-
         raise InputError("mechanism", f"must be a Mechanism, got {mech!r}")
-    lag = derive(mech)
-    symbols = list(mech.symbols().values())
-    q, qd = lag.q, lag.qd
-    metre = units.kind_dimension("length")
-    lengths = [p.name for p in mech.parameters
-               if units.parse_unit(p.name, p.unit).dimensionality == metre]
-
-    def lagrangian(p):
-        """The derivation (``derive.derive``) in the parameter symbols ``p``."""
-        swap = {s: getattr(p, str(s)) for s in symbols}
-        return Lagrangian(q, qd, lag.T.xreplace(swap), lag.V.xreplace(swap), lag.B.xreplace(swap))
-
+    module = module or sys._getframe(1).f_globals.get("__name__", __name__)
+    kinds = {p.name: units.parse_unit(p.name, p.unit).dimensionality for p in mech.parameters}
+    lengths = [n for n, d in kinds.items() if d == units.kind_dimension("length")]
+    masses = [n for n, d in kinds.items() if d == units.kind_dimension("mass")]
+    if grow is not None and (not families or target is None):
+        raise InputError(f"mechanism {mech.name!r}", "a growing parameter needs families and a target")
+    coords = _dimensionless_names(mech, grow)
+    cls_name = _camel(name or mech.name)
+    Params_ = params_class(mech, module, cls_name + "Params")
     attrs = dict(
         __doc__=f"The described mechanism {mech.name!r}: {mech.title or mech.name}.",
-        __module__=__name__, name=mech.name, title=mech.title or mech.name, section="",
-        Params=params_class(mech), coordinates=mech.coordinates, inputs=mech.inputs,
+        __module__=module, __qualname__=cls_name, name=name or mech.name,
+        title=title or mech.title or mech.name, section=section, Params=Params_,
+        coordinates=mech.coordinates, dimensionless_coordinates=coords, inputs=mech.inputs,
         state_ranges=tuple(tuple(float(x) for x in j.range) for j in mech.joints),
-        reference_length=lengths[0] if lengths else "",
+        reference_length=reference_length or (lengths[-1] if lengths else ""),
+        reference_mass=reference_mass or (masses[-1] if masses else ""),
         framing=Framing(moving=tuple(("body", b.name) for b in mech.bodies),
                         anchors=((0.0, 0.0, 0.0),)),
-        mechanism=mech, derivation=lag, lagrangian=staticmethod(lagrangian),
-        mass_matrix=_form(lag.mass_matrix, symbols, [q]),
-        coriolis_matrix=_form(coriolis(lag) + lag.damping, symbols, [q, qd]),
-        gravity=_form(lag.gravity, symbols, [q]),
-        input_matrix=_form(lag.B, symbols, []))
-    cls = type("".join(w.capitalize() for w in mech.name.split("_")), (DescribedSystem,), attrs)
+        mechanism=mech, growth_parameter=grow, families=tuple(families), target=target,
+        target_signs=tuple(target_signs or (1,) * len(mech.joints)), morph_star=star, **attrs)
+    cls = type(cls_name, (DescribedSystem,), attrs)
     cls.Params()  # the defaults must be a legal parameter set (ParameterError otherwise)
     return cls
 
 
-__all__ = ["DescribedSystem", "as_system", "params_class"]
+def as_system(mech: Mechanism) -> type[System]:
+    """``described(mech)`` with no growth: the full and dimensionless forms only."""
+    return described(mech, module=__name__)
+
+
+__all__ = ["CART_MASS", "DescribedSystem", "analysis", "as_system", "described", "growth",
+           "params_class"]

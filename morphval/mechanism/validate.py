@@ -5,7 +5,13 @@ units are pint's, coherent SI; every value has its kind's dimension (pint evalua
 the expression on the parameters' default quantities) and masses, lengths and
 inertias are >= 0 at the defaults; joints name known parents and children, give
 every body exactly one joint, and form a tree from the world listed depth first,
-which is MuJoCo's joint order and so the coordinates' order.
+which is MuJoCo's joint order and so the coordinates' order; a hinge does not
+turn a lone point mass about itself (it would move no mass). A turntable hangs
+from the world and carries a link; a roll's ball radius and circular track
+radius are positive lengths (the track's larger than the ball's inside it),
+and since the ball's tied spin joint must follow every coordinate in MuJoCo's
+joint order (the model contract), the ball is a leaf and the roll the last
+joint (so a mechanism has at most one).
 """
 from __future__ import annotations
 
@@ -15,8 +21,8 @@ import numbers
 
 from ..errors import InputError, choice
 from . import units
-from .description import (RESERVED, SENSES, WORLD, Actuator, Hinge, Link, Mechanism, Parameter,
-                          PointMass, Slide, expression)
+from .description import (RESERVED, SENSES, SIDES, WORLD, Actuator, Hinge, Link, Mechanism,
+                          Parameter, PointMass, Roll, Slide, Turntable, expression)
 
 
 def quantity(mech: Mechanism, value, kind: str, where: str):
@@ -114,8 +120,8 @@ def _joints(mech: Mechanism, m: str) -> None:
     params = {p.name for p in mech.parameters}
     children = {}
     for j in mech.joints:
-        if not isinstance(j, (Hinge, Slide)):
-            raise InputError(f"{m}: joints", f"must be Hinge or Slide, got {j!r}")
+        if not isinstance(j, (Hinge, Slide, Roll, Turntable)):
+            raise InputError(f"{m}: joints", f"must be Hinge, Slide, Roll or Turntable, got {j!r}")
         w = f"{m}: joint {j.coordinate!r}"
         c = _name(w, j.coordinate)
         clash = {c, c + "_d"} & params or ({c[:-2]} & params if c.endswith("_d") else set())
@@ -127,19 +133,13 @@ def _joints(mech: Mechanism, m: str) -> None:
             raise InputError(w, f"body {j.child!r} already hangs from joint {children[j.child]!r}; "
                              "each body has exactly one joint")
         children[j.child] = c
-        hinge = isinstance(j, Hinge)
-        if hinge:
-            choice(f"{w}: sense", j.sense, SENSES)
-            quantity(mech, j.zero, "angle", f"{w}: zero")
-        else:
-            quantity(mech, j.direction, "angle", f"{w}: direction")
-        for f, kind in (("damping", "hinge damping" if hinge else "slide damping"),
-                        ("armature", "inertia" if hinge else "mass")):
+        _KIND[type(j)](mech, j, w)
+        turns = isinstance(j, (Hinge, Turntable)) or (isinstance(j, Roll) and not j.straight)
+        for f, kind in (("damping", "hinge damping" if turns else "slide damping"),
+                        ("armature", "inertia" if turns else "mass")):
             _, v = quantity(mech, getattr(j, f), kind, f"{w}: {f}")
             if v < 0:
                 raise InputError(f"{w}: {f}", f"must be >= 0, got {v:g} at the defaults")
-        if j.at is not None:
-            _pair(mech, j.at, f"{w}: at")
         r = j.range
         if not (isinstance(r, (tuple, list)) and len(r) == 2 and all(
                 isinstance(x, numbers.Real) and math.isfinite(x) for x in r) and r[0] < r[1]):
@@ -149,6 +149,83 @@ def _joints(mech: Mechanism, m: str) -> None:
     if loose:
         raise InputError(f"{m}: body {loose[0]!r}", "no joint joins it to a parent")
     _tree(mech, m)
+    _rolling_last(mech, m)
+
+
+def _hinge(mech: Mechanism, j: Hinge, w: str) -> None:
+    if isinstance(mech.body(j.child), PointMass) and not any(k.parent == j.child for k in mech.joints):
+        raise InputError(w, f"turns the point mass {j.child!r} about itself, which moves no mass "
+                         "(a singular mass matrix); make it a Link with its com at the bob")
+    choice(f"{w}: sense", j.sense, SENSES)
+    quantity(mech, j.zero, "angle", f"{w}: zero")
+    if j.at is not None:
+        _pair(mech, j.at, f"{w}: at")
+
+
+def _slide(mech: Mechanism, j: Slide, w: str) -> None:
+    quantity(mech, j.direction, "angle", f"{w}: direction")
+    if j.at is not None:
+        _pair(mech, j.at, f"{w}: at")
+
+
+def _positive(mech: Mechanism, value, where: str) -> float:
+    _, v = quantity(mech, value, "length", where)
+    if v <= 0:
+        raise InputError(where, f"must be > 0, got {v:g} at the defaults")
+    return v
+
+
+def _roll(mech: Mechanism, j: Roll, w: str) -> None:
+    radius = _positive(mech, j.radius, f"{w}: radius")
+    quantity(mech, j.surface, "length", f"{w}: surface")
+    choice(f"{w}: side", j.side, SIDES)
+    if j.straight:
+        if j.zero is not None or j.sense is not None:
+            raise InputError(w, "zero and sense apply to a circular track only "
+                             "(track is 'straight')")
+        return
+    track = _positive(mech, j.track, f"{w}: track")
+    if j.side == "inside" and track <= radius:
+        raise InputError(f"{w}: track", f"a ball inside a circular track needs a track radius "
+                         f"above its own ({radius:g} m), got {track:g} at the defaults")
+    zero, sense = j.circle
+    quantity(mech, zero, "angle", f"{w}: zero")
+    choice(f"{w}: sense", sense, SENSES)
+
+
+def _turntable(mech: Mechanism, j: Turntable, w: str) -> None:
+    if j.parent != WORLD:
+        raise InputError(f"{w}: parent", f"a turntable turns about the world's vertical, so its "
+                         f"parent must be {WORLD!r}, got {j.parent!r}")
+    if not isinstance(mech.body(j.child), Link):
+        raise InputError(f"{w}: child", f"a turntable carries an arm, a Link, got "
+                         f"{type(mech.body(j.child)).__name__} {j.child!r}")
+    choice(f"{w}: sense", j.sense, SENSES)
+    quantity(mech, j.zero, "angle", f"{w}: zero")
+
+
+_KIND = {Hinge: _hinge, Slide: _slide, Roll: _roll, Turntable: _turntable}
+
+
+def _rolling_last(mech: Mechanism, m: str) -> None:
+    """A ball's tied spin joint comes right after its roll's coordinate in MuJoCo's joint
+    order, so it follows every coordinate only if the ball is a leaf and the roll last."""
+    for j in mech.joints:
+        if not isinstance(j, Roll):
+            continue
+        w = f"{m}: joint {j.coordinate!r}"
+        riders = [k.coordinate for k in mech.joints if k.parent == j.child]
+        if riders:
+            raise InputError(w, f"the rolling ball {j.child!r} must be a leaf, but joint "
+                             f"{riders[0]!r} hangs from it (its spin joint must follow every "
+                             "coordinate in MuJoCo's joint order)")
+        if j is not mech.joints[-1]:
+            raise InputError(w, "a roll must be the last joint (its ball's spin joint must follow "
+                             "every coordinate in MuJoCo's joint order), so a mechanism has at "
+                             f"most one; joint {mech.joints[-1].coordinate!r} follows it")
+        if j.spin_joint in mech.coordinates:
+            raise InputError(w, f"the ball's spin joint is named {j.spin_joint!r}, which is "
+                             "also a coordinate; rename one")
 
 
 def _tree(mech: Mechanism, m: str) -> None:

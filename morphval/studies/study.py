@@ -131,9 +131,10 @@ class StudySpec:
 
 
 def default_state(original: str) -> tuple[tuple, tuple]:
-    """A dimensionless start in the target's coordinates: off the goal, small angles."""
+    """A dimensionless start in the target's coordinates: off the goal, small angles (0.1
+    rad; a length, rho or <name>_n, starts at 1 reference length)."""
     coords = lookup(original).target.dimensionless_coordinates
-    q0 = tuple(0.1 if c.startswith("theta") else 1.0 for c in coords)
+    q0 = tuple(1.0 if c == "rho" or c.endswith("_n") else 0.1 for c in coords)
     return q0, (0.0,) * len(coords)
 
 

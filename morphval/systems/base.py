@@ -430,6 +430,11 @@ class System:
     def check_dimensionless(self) -> None:
         """Raise ParameterError where the dimensionless form does not apply."""
 
+    @staticmethod
+    def dimensionless_assumptions(p) -> dict:
+        """Parameter symbol -> the value the dimensionless form assumes (default none)."""
+        return {}
+
     def dimensionless_applies(self) -> bool:
         try:
             self.check_dimensionless()
@@ -471,6 +476,16 @@ class System:
     def morphed_groups(self, family: str | None = None):
         """Numeric groups of the morphed form: the limit for ``family``."""
         raise NotImplementedError
+
+    def growth_substitution(self, family, k, epsilon) -> dict:
+        """The groups ``k`` (sympy symbols) in terms of epsilon ~ 1/P under ``family``
+        (``GrowthFamily.substitution``)."""
+        return self.growth_family(family).substitution(k, epsilon)
+
+    def morphed_values(self, k, family=None) -> dict:
+        """Morphed-form group symbol -> what it is in the original's groups ``k`` before
+        the limit (default: none differ), e.g. the arms' k1 k9^2 + k8 for the target's k1."""
+        return {}
 
     def target_params(self, family: str | None = None):
         """The target system's parameters in the limit of growth."""

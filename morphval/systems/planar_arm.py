@@ -151,6 +151,11 @@ class PlanarArm(System):
                 "Lc2", "the dimensionless form (sections 5.1.2, 6.3) needs a point-mass "
                 f"second link, Lc2 = L2 and I2 = 0; got Lc2 = {p.Lc2:g}, L2 = {p.L2:g}, I2 = {p.I2:g}")
 
+    @staticmethod
+    def dimensionless_assumptions(p):
+        """The point-mass second link of the dimensionless forms: Lc2 = L2, I2 = 0."""
+        return {p.Lc2: p.L2, p.I2: 0}
+
     def extra_parameter_sets(self):
         """A distributed second link (Lc2 != L2, I2 > 0), which the full form allows."""
         p = self.params
@@ -165,6 +170,10 @@ class PlanarArm(System):
     # ---- morphing ---------------------------------------------------------
     def morphed_group_names(self):
         return ("k1",)
+
+    def morphed_values(self, k, family=None):
+        """The target's k1 is lim (k1 k9^2 + k8) (``cart_mass_ratio``)."""
+        return {k.k1: k.k1 * k.k9 ** 2 + k.k8}
 
     def cart_mass_ratio(self, family=None) -> float:
         """lim (k1 k9^2 + k8) as L1 grows under ``family``: the target's m_c/m_p."""

@@ -1,0 +1,202 @@
+"""What ``morphval derive`` prints: a system's equations, groups and morph, derived.
+
+``document(source, ...)`` takes a registered system (a thesis system with its
+stated kinematics, or a described one), a ``Mechanism``, or an MJCF file read by
+``from_mjcf.read``, and returns the JSON document of ``morphval derive --json``:
+
+* ``parameters`` (name, unit) and the full-form M, C q', G, B (Lagrange, eq 2.2);
+* ``repeating``, ``gamma`` and ``pi_groups`` (name, expression): Buckingham's
+  groups of the dimension matrix (``dimensions``);
+* with a growing length P (``grow``; a system's own by default) and a family
+  (the system's, by name, or ``rules`` NAME -> expression with everything else
+  held): ``coordinates`` (what morphs into what), the ``limit`` equations, its
+  ``order``, the ``cart_masses``, the ``sufficient_conditions`` of section 7.1
+  and the ``target``: a registered system's stated target by name, else the
+  proposed ``limit.target_mechanism`` as a description (with its MJCF, which
+  ``mechanism.mjcf`` builds from it).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+from ..errors import InputError
+from .description import Mechanism
+
+
+def _text(x):
+    import sympy as sp
+
+    if isinstance(x, sp.MatrixBase):
+        return [[sp.sstr(v) for v in row] for row in x.tolist()]
+    return sp.sstr(x)
+
+
+def _simplify(x):
+    import sympy as sp
+
+    return sp.factor_terms(sp.trigsimp(sp.expand(x)))
+
+
+def _source(source):
+    """(name, Lagrangian, [(name, unit)], coordinate units, repeating, System class or None,
+    Mechanism or None) of a System class or a Mechanism."""
+    from . import dimensions, limit
+    from .derive import derive
+    from .system import DescribedSystem, gravity_parameter
+
+    if isinstance(source, Mechanism):
+        params = [(p.name, p.unit) for p in source.parameters]
+        return (source.name, derive(source), params, limit.joint_units(source),
+                None, None, source)
+    cls = source
+    params = dimensions.system_parameters(cls)
+    if issubclass(cls, DescribedSystem):
+        mech = cls.mechanism
+        repeating = (cls.reference_length, cls.reference_mass, gravity_parameter(mech))
+        return cls.name, cls.lagrangian(cls.Params.symbols()), params, \
+            limit.joint_units(mech), repeating, cls, mech
+    from ..output.figures import coordinate_units
+
+    return (cls.name, cls.lagrangian(cls.Params.symbols()), params,
+            coordinate_units(cls()), dimensions.system_repeating(cls), cls, None)
+
+
+def _family(cls, grow: str | None, family: str | None, rules: dict | None):
+    """The growth family: the system's (``family`` by name) when P is its growth parameter
+    and no rules are given, else P grows under ``rules`` with everything else held."""
+    from . import limit
+
+    if cls is not None and cls.families and grow in (None, cls.growth_parameter) and not rules:
+        return limit.family_of(cls(), family)
+    if grow is None:
+        return None
+    if family is not None and not rules:
+        raise InputError("--family", f"names a system's own family; with --grow {grow} give "
+                         "--rule NAME=EXPR instead (everything without a rule is held)")
+    return limit.Family(family or ("rules" if rules else "fixed"), grow, dict(rules or {}),
+                        doc=f"{grow} grows" + (", " + ", ".join(f"{k} = {v}" for k, v in
+                                                                rules.items()) if rules else "")
+                        + ", every other parameter held")
+
+
+def document(source, *, grow: str | None = None, family: str | None = None,
+             rules: dict | None = None, repeating=None) -> dict:
+    """The JSON document of ``morphval derive`` (module docstring)."""
+    from . import dimensions, limit
+
+    name, lag, params, units, own, cls, mech = _source(source)
+    repeating = tuple(repeating) if repeating else own
+    dim = dimensions.dimensionless(lag, params, units, repeating)
+    doc = {"system": name,
+           "parameters": [{"name": n, "unit": u} for n, u in params],
+           "coordinates_full": [{"name": str(q), "unit": u} for q, u in zip(lag.q, units)],
+           "equations": {"M": _text(lag.mass_matrix),
+                         "Cqd": _text((lag.bias - lag.gravity).applyfunc(_simplify)),
+                         "G": _text(lag.gravity), "B": _text(lag.B)},
+           "repeating": list(dim.repeating), "gamma": _text(dim.gamma),
+           "pi_groups": [{"name": g.name, "expression": g.ratio} for g in dim.groups],
+           "dimensionless": {"M": _text(dim.mass_matrix), "Cqd": _text(dim.coriolis),
+                             "G": _text(dim.gravity), "B": _text(dim.input_matrix)},
+           "coordinates": None, "order": None, "target": None, "sufficient_conditions": None}
+    fam = _family(cls, grow, family, rules)
+    if fam is None:
+        return doc
+    lim = limit.morph(lag, params, units, fam, dim.repeating, getattr(cls, "morph_star", None),
+                      _rightward(mech) if mech is not None else _thesis_signs(cls))
+    summary = lim.asdict()
+    doc.update(family=summary["family"], grow=fam.parameter,
+               coordinates=summary["coordinates"], order=lim.order, limit=summary["equations"],
+               inputs=summary["inputs"], cart_masses=summary["cart_masses"],
+               sufficient_conditions=summary["conditions"], morphs=lim.morphs,
+               target=_target(cls if fam.name in getattr(cls, "family_names", tuple)() else None,
+                              mech, lim))
+    return doc
+
+
+def _thesis_signs(cls) -> dict:
+    """A thesis system's sense of rho: the sign of its scaling S (Tables 3.1-6.1)."""
+    import numpy as np
+
+    from ..systems.base import NUMPY
+
+    S = cls.scaling_terms(cls().params, NUMPY)["S"]
+    return {q: int(np.sign(s)) for q, s in zip(cls.coordinates, S)}
+
+
+def _rightward(mech):
+    import functools
+
+    from . import limit
+
+    return functools.partial(limit._rightward, mech)
+
+
+def _target(cls, mech, lim):
+    """The stated target's name (``cls``: the system, when the family is its own), or the
+    proposed target mechanism (or why there is none)."""
+    from . import limit
+
+    if cls is not None and cls.target is not None and lim.morphs:
+        return {"name": cls.target.name, "stated": True}
+    if mech is None or not lim.morphs:
+        return {"name": None, "reason": "no limit" if not lim.morphs else
+                "a thesis system's own kinematics, not a description"}
+    try:
+        target = limit.target_mechanism(mech, lim)
+    except InputError as exc:
+        return {"name": None, "reason": str(exc)}
+    return {"name": target.name, "stated": False, "description": describe(target)}
+
+
+def describe(mech: Mechanism) -> dict:
+    """A description as plain data (its parts' fields)."""
+    def part(x):
+        return {"type": type(x).__name__, **{k: v for k, v in dataclasses.asdict(x).items()}}
+    return {"name": mech.name, "parameters": [part(p) for p in mech.parameters],
+            "bodies": [part(b) for b in mech.bodies], "joints": [part(j) for j in mech.joints],
+            "actuators": [part(a) for a in mech.actuators], "gravity": mech.gravity}
+
+
+def text(doc: dict) -> str:
+    """``morphval derive``'s table: groups, the morph and its verdicts."""
+    lines = [f"{doc['system']}: {len(doc['parameters'])} parameters, "
+             f"{len(doc['pi_groups'])} groups (repeating {', '.join(doc['repeating'])}; "
+             f"gamma = {doc['gamma']})"]
+    lines += [f"  {g['name']:<12} = {g['expression']}" for g in doc["pi_groups"]]
+    lines.append("full form (M q'' + C q' + G = B u):")
+    lines += [f"  {k} = {v}" for k, v in doc["equations"].items()]
+    if doc["coordinates"] is None:
+        lines.append("no growth parameter: give --grow P to find the morph")
+        return "\n".join(lines)
+    lines.append(f"as {doc['grow']} grows ({doc['family']['doc']}):")
+    for c in doc["coordinates"]:
+        what = (f"{c['original']} = {c['star']} + ({c['scale']}) {c['name']}" if c["star"] is not None
+                else f"{c['original']} kept as {c['name']}")
+        lines.append(f"  {what}")
+    lines += [f"  lim {k} = {v}" for k, v in doc["limit"].items() if v is not None]
+    for c in doc["cart_masses"]:
+        lines.append(f"  cart mass (from {c['coordinate']}) = {c['mass']}  (ratio {c['ratio']})")
+    lines.append(f"  order {doc['order']}; morphs: {doc['morphs']}")
+    for k, c in doc["sufficient_conditions"].items():
+        lines.append(f"  {k}: {'holds' if c['holds'] else 'FAILS'} ({c['reason']})")
+    t = doc["target"]
+    lines.append(f"  target: {t['name'] or 'none'}" + ("" if t.get("stated", True) else " (proposed)")
+                 + (f" - {t['reason']}" if t.get("reason") else ""))
+    return "\n".join(lines)
+
+
+def latex(doc_source, lim=None) -> str:
+    """The full form and (where derived) the limit, as LaTeX."""
+    import sympy as sp
+
+    lines = []
+    for k, v in doc_source["equations"].items():
+        lines.append(f"{k} = {sp.latex(sp.Matrix(sp.sympify(v)))}")
+    if doc_source.get("limit"):
+        for k, v in doc_source["limit"].items():
+            if v is not None:
+                lines.append(rf"\lim {k} = {sp.latex(sp.Matrix(sp.sympify(v)))}")
+    return "\n".join(lines)
+
+
+__all__ = ["describe", "document", "latex", "text"]
