@@ -249,7 +249,7 @@ def cmd_study(args) -> int:
 
     check_names([args.system])
     values = None
-    if args.values:
+    if args.values is not None:
         try:
             values = [float(v) for v in args.values.split(",")]
         except ValueError:

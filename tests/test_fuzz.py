@@ -88,12 +88,24 @@ SHAPES = st.one_of(
               st.sampled_from([math.nan, math.inf, -math.inf, 1e300])).map(list))
 
 
+@pytest.fixture(scope="module")
+def warm():
+    """Every system's equations evaluated once: a described system derives and compiles
+    its forms on first use, which is not what the deadline measures."""
+    for name in NAMES:
+        for form in ("full", "dimensionless"):
+            S.get(name).equations(form).accelerations(
+                *[np.zeros(len(S.SYSTEMS[name].coordinates))] * 2,
+                np.zeros(len(S.SYSTEMS[name].inputs)))
+
+
 @fuzz(250)
 @given(name=st.sampled_from(NAMES), form=st.sampled_from(["full", "dimensionless"]),
        which=st.integers(0, 2), bad=SHAPES)
-def test_accelerations(name, form, which, bad):
+def test_accelerations(warm, name, form, which, bad):
     e = S.get(name).equations(form)
-    args = [np.zeros(2), np.zeros(2), np.zeros(len(S.SYSTEMS[name].inputs))]
+    n = len(S.SYSTEMS[name].coordinates)
+    args = [np.zeros(n), np.zeros(n), np.zeros(len(S.SYSTEMS[name].inputs))]
     args[which] = bad
     try:
         out = e.accelerations(*args)

@@ -26,16 +26,20 @@ def initial_states(system, rng, n=3):
     mid = (lo + hi) / 2
     if system.name == "pendubot":
         mid = np.array([np.pi, 0.0])
-    return [(mid + rng.uniform(-0.25, 0.25, 2) * (hi - lo) / 2, rng.uniform(-0.5, 0.5, 2))
+    k = len(system.coordinates)
+    return [(mid + rng.uniform(-0.25, 0.25, k) * (hi - lo) / 2, rng.uniform(-0.5, 0.5, k))
             for _ in range(n)]
 
 
 @pytest.mark.parametrize("name", SYSTEM_NAMES)
 def test_mujoco_matches_the_analytic_ode(name, rng):
     system = S.get(name)
+    # a double pendulum is chaotic: its 1 ms RK4 error grows from 1e-9 to 4e-5 over 2 s
+    # (measured, cart_double_pole); over 0.5 s it stays below 1e-8
+    duration = 2.0 if len(system.coordinates) == 2 else 0.5
     for q0, qd0 in initial_states(system, rng):
-        ode = simulate(system, engine="analytic", q0=q0, qd0=qd0, duration=2.0, sample=1e-3)
-        mj = simulate(system, engine="mujoco", q0=q0, qd0=qd0, duration=2.0)
+        ode = simulate(system, engine="analytic", q0=q0, qd0=qd0, duration=duration, sample=1e-3)
+        mj = simulate(system, engine="mujoco", q0=q0, qd0=qd0, duration=duration)
         # both engines integrate one model, so they leave its validity (the unforced
         # beam and arc fall until the ball slips or rolls off) at the same sample
         assert ode.status == mj.status in ("ok", "invalid")

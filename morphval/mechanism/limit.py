@@ -691,18 +691,19 @@ def _free(name: str, taken) -> str:
 
 
 def target_mechanism(mech, limit: Limit):
-    """The limit as a described ``Mechanism`` ``<name>_target``: the grown hinge (a child of
-    the world) replaced by a ``Slide`` along its tip's tangent, in rho's sense,
+    """The limit as a described ``Mechanism`` ``<name>_target``: the grown hinge or turntable
+    (a child of the world) replaced by a ``Slide`` along its tip's tangent, in rho's sense,
     carrying a ``PointMass`` cart of the limit's cart mass; the grown link's children
     re-attached to the cart with their ``zero`` (a slide's ``direction``) turned by the
-    link's axis angle at q*; the grown hinge's actuators moved to the slide (the
+    link's axis angle at q* (under a turntable, unturned: their plane's X is already the
+    tip's travel); the grown hinge's actuators moved to the slide (the
     force along rho, ``morph``'s step 3). The hinge's own damping and armature enter
     rho's row divided by P^2 and vanish. Only hinges and slides are handled; any other
     joint where it matters is an InputError."""
     import sympy as sp
 
     from .derive import frames
-    from .description import WORLD, Hinge, Link, Mechanism, PointMass, Slide
+    from .description import WORLD, Hinge, Link, Mechanism, PointMass, Slide, Turntable
 
     if tuple(c.original for c in limit.coordinates) != mech.coordinates:
         raise InputError("limit", f"is not a limit of {mech.name!r} (its coordinates are "
@@ -717,24 +718,29 @@ def target_mechanism(mech, limit: Limit):
     joint, cart = mech.joint(c.original), limit.cart_masses[0]
     link = mech.body(joint.child)
     w = f"mechanism {mech.name!r}: joint {joint.coordinate!r}"
-    if type(joint) is not Hinge or joint.parent != WORLD:
-        raise InputError(w, "the grown joint must be a Hinge on the world")
+    turntable = type(joint) is Turntable
+    if type(joint) is not Hinge and not turntable or joint.parent != WORLD:
+        raise InputError(w, "the grown joint must be a Hinge or a Turntable on the world")
     if not isinstance(link, Link) or mech.expression(link.length) != mech.symbols()[limit.parameter]:
         raise InputError(w, f"must carry a Link of length {limit.parameter}")
     q, _ = coordinates(*mech.coordinates)
     i = mech.coordinates.index(c.original)
     at_star = {qj: (c.star if j == i else 0) for j, qj in enumerate(q)}
-    axis = frames(mech, q)[link.name][1].xreplace(at_star)
-    sense = 1 if joint.sense == "ccw" else -1
-    direction = _wrap(axis + sense * sp.pi / 2 + (sp.pi if c.sign < 0 else 0))
+    if turntable:  # the arm's children swing in the plane whose X is the tip's travel
+        axis, direction = sp.Integer(0), sp.Integer(0) if c.sign > 0 else sp.pi
+    else:
+        axis = frames(mech, q)[link.name][1].xreplace(at_star)
+        sense = 1 if joint.sense == "ccw" else -1
+        direction = _wrap(axis + sense * sp.pi / 2 + (sp.pi if c.sign < 0 else 0))
     taken = set(mech.symbols()) | set(mech.coordinates) | {b.name for b in mech.bodies}
     x, cart_name = _free("x", taken), _free("cart", taken)
     joints = []
     for j in mech.joints:
         if j is joint:
-            joints.append(Slide(x, WORLD, cart_name, direction=sp.sstr(direction), at=joint.at))
+            joints.append(Slide(x, WORLD, cart_name, direction=sp.sstr(direction),
+                                at=getattr(joint, "at", None)))
         elif j.parent == link.name:
-            joints.append(_reattach(mech, j, link, cart_name, axis))
+            joints.append(_reattach(mech, j, link, cart_name, axis, turntable))
         else:
             joints.append(j)
     bodies = tuple(PointMass(cart_name, sp.sstr(cart.mass)) if b is link else b for b in mech.bodies)
@@ -747,8 +753,9 @@ def target_mechanism(mech, limit: Limit):
                            f"({limit.family.name})")
 
 
-def _reattach(mech, j, link, cart: str, axis):
-    """Joint ``j`` (at ``link``'s tip) moved onto the cart, its angle turned by ``axis``."""
+def _reattach(mech, j, link, cart: str, axis, turntable: bool = False):
+    """Joint ``j`` (at ``link``'s tip: the origin of the plane a turntable's arm offers)
+    moved onto the cart, its angle turned by ``axis``."""
     import sympy as sp
 
     from .description import Hinge, Slide
@@ -757,7 +764,8 @@ def _reattach(mech, j, link, cart: str, axis):
     if type(j) not in (Hinge, Slide):
         raise InputError(w, f"a {type(j).__name__} on the grown link is not handled")
     along, across = (mech.expression(v) for v in mech.attach(j))
-    if sp.simplify(along - mech.expression(link.length)) != 0 or across != 0:
+    tip = 0 if turntable else mech.expression(link.length)
+    if sp.simplify(along - tip) != 0 or across != 0:
         raise InputError(w, f"must hang at the tip of {link.name!r} to ride on the cart")
     if type(j) is Hinge:
         return dataclasses.replace(j, parent=cart, at=None,

@@ -51,11 +51,21 @@ def _number(mech: Mechanism, value, values: dict, where: str) -> float:
     return x
 
 
-def scale(mech: Mechanism, values: dict) -> float:
-    """The length that sizes point masses' inertia and the visuals: the longest link (or 1 m)."""
+def _lengths(mech: Mechanism, values: dict) -> list:
     lengths = [_number(mech, b.length, values, f"body {b.name!r}: length")
                for b in mech.bodies if isinstance(b, Link)]
-    return max([x for x in lengths if x > 0], default=1.0)
+    return [x for x in lengths if x > 0]
+
+
+def scale(mech: Mechanism, values: dict) -> float:
+    """The length that sizes point masses' inertia: the longest link (or 1 m)."""
+    return max(_lengths(mech, values), default=1.0)
+
+
+def marker(mech: Mechanism, values: dict) -> float:
+    """The length that sizes the mass-centre spheres: the shortest link (or 1 m), so that a
+    grown link's sphere does not fill the view of the bob."""
+    return min(_lengths(mech, values), default=1.0)
 
 
 class _Offered(NamedTuple):
@@ -100,7 +110,8 @@ def build(mech: Mechanism, values: dict):
         elements[j.child] = body
         _inertial(mech, body, mech.body(j.child), num, L, centre)
         if not isinstance(j, Roll):
-            _visuals(body, mech.body(j.child), num, L)
+            _visuals(body, mech.body(j.child), num, marker(mech, values),
+                     leaf=all(k.parent != j.child for k in mech.joints))
     for a in mech.actuators:
         mu.motor(root, a.name, joints[a.joint], gear=num(a.gear, f"actuator {a.name!r}: gear"))
     return root
@@ -183,15 +194,20 @@ def _inertial(mech, element, body, num, L, origin) -> None:
     mu.rigid_inertia(element, pos, m, max(inertia, floor))
 
 
-def _visuals(element, body, num, L) -> None:
-    """A capsule along a link and a sphere at its mass centre (or at a point mass)."""
+def _visuals(element, body, num, small, leaf: bool) -> None:
+    """A capsule along a link and a sphere ``<body>_com`` at its mass centre (or at a point
+    mass), sized by the shortest link ``small``: the cameras frame the mass centres
+    (``system.described``'s framing); a leaf's (the tip, the bob) is red and as large as
+    the thesis models' bob, the others orange."""
+    rgba = (0.8, 0.2, 0.2, 1) if leaf else (0.9, 0.6, 0.2, 1)
+    size = ((0.08 if leaf else 0.05) * small,)
     if not isinstance(body, Link):
-        mu.visual(element, type="sphere", size=(0.06 * L,), rgba=(0.8, 0.2, 0.2, 1))
+        mu.visual(element, name=f"{body.name}_com", type="sphere", size=size, rgba=rgba)
         return
     length = num(body.length, f"body {body.name!r}: length")
     along, across = (num(v, f"body {body.name!r}: com") for v in body.centre)
     if length > 0:
         mu.visual(element, type="capsule", fromto=(0, 0, 0, length, 0, 0),
                   size=(0.02 * length,), rgba=(0.3, 0.5, 0.8, 1))
-    mu.visual(element, type="sphere", pos=(along, 0, across), size=(0.04 * (length or L),),
-              rgba=(0.8, 0.2, 0.2, 1))
+    mu.visual(element, name=f"{body.name}_com", type="sphere", pos=(along, 0, across),
+              size=size, rgba=rgba)

@@ -332,15 +332,39 @@ def growth(name: str, parameter: str, doc: str, expected_order: int, rules=None,
     return GrowthFamily(name, doc, expected_order, grow, None, dict(rules or {}), dict(held or {}))
 
 
+def _lever(mech: Mechanism, j, grown: str | None) -> bool:
+    """Whether joint ``j`` carries a link whose length is (grows with) ``grown``."""
+    child = mech.body(j.child)
+    return grown is not None and isinstance(child, Link) and not isinstance(j, Slide) \
+        and grown in {str(s) for s in mech.expression(child.length).free_symbols}
+
+
+def _framing(mech: Mechanism, grown: str | None) -> Framing:
+    """The camera follows the mass centres (``<body>_com``, ``mechanism.mjcf``) of the bodies
+    the grown lever carries (of every body when nothing grows), as the thesis arms' framing
+    follows the bob; under a turntable the view turns with the arm."""
+    from .description import Turntable
+
+    levers = [j.child for j in mech.joints if _lever(mech, j, grown)]
+    below, carried = set(levers), []
+    for j in mech.joints:
+        if j.parent in below:
+            below.add(j.child)
+            carried.append(j.child)
+    names = carried or [b.name for b in mech.bodies]
+    rotary = any(isinstance(j, Turntable) for j in mech.joints)
+    tip = (("body", names[0]),) if rotary else ()  # the arm's tip: the view turns with it
+    return Framing(moving=tip + tuple(("geom", f"{n}_com") for n in names),
+                   anchors=((0.0, 0.0, 0.0),), rotary=rotary,
+                   front=tuple(f"{n}_com" for n in names))
+
+
 def _dimensionless_names(mech: Mechanism, grown: str | None) -> tuple:
     """rho for the hinge whose link has the growing length (the morph's choice), rho for
     a cart's slide x, <name>_n for another slide; an angle keeps its name."""
     out = []
     for j in mech.joints:
-        child = mech.body(j.child)
-        lever = grown is not None and isinstance(child, Link) and not isinstance(j, Slide) \
-            and grown in {str(s) for s in mech.expression(child.length).free_symbols}
-        if lever or (isinstance(j, Slide) and j.coordinate == "x"):
+        if _lever(mech, j, grown) or (isinstance(j, Slide) and j.coordinate == "x"):
             out.append("rho")
         elif isinstance(j, Slide) or getattr(j, "straight", False):
             out.append(f"{j.coordinate}_n")
@@ -385,8 +409,7 @@ def described(mech: Mechanism, *, name: str | None = None, title: str | None = N
         state_ranges=tuple(tuple(float(x) for x in j.range) for j in mech.joints),
         reference_length=reference_length or (lengths[-1] if lengths else ""),
         reference_mass=reference_mass or (masses[-1] if masses else ""),
-        framing=Framing(moving=tuple(("body", b.name) for b in mech.bodies),
-                        anchors=((0.0, 0.0, 0.0),)),
+        framing=_framing(mech, grow),
         mechanism=mech, growth_parameter=grow, families=tuple(families), target=target,
         target_signs=tuple(target_signs or (1,) * len(mech.joints)), morph_star=star, **attrs)
     cls = type(cls_name, (DescribedSystem,), attrs)
