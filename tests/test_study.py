@@ -60,7 +60,7 @@ def test_killed_study_resumes_and_loses_nothing(tmp_path):
     """Kill a study after its first point is on disk; the restart computes only the rest."""
     out, values = str(tmp_path / "s"), [1.0, 3.0, 10.0, 30.0]
     code = (f"from morphval.studies import study; study.study('rotary_pendulum', values={values}, "
-            f"out={out!r}, workers=1)")
+            f"out={out!r}, workers=1, closed_horizon=20)")
     proc = subprocess.Popen([sys.executable, "-c", code])
     points = os.path.join(out, "points")
     deadline = time.time() + 120
@@ -73,10 +73,12 @@ def test_killed_study_resumes_and_loses_nothing(tmp_path):
     assert 1 <= len(done) < len(values)  # killed part-way
     stamps = {f: os.path.getmtime(os.path.join(points, f)) for f in done}
     messages = []
-    resumed = ST.study("rotary_pendulum", values=values, out=out, workers=1, progress=messages.append)
+    resumed = ST.study("rotary_pendulum", values=values, out=out, workers=1, closed_horizon=20,
+                       progress=messages.append)
     assert sum("skipped" in m for m in messages) == len(done)
     assert all(os.path.getmtime(os.path.join(points, f)) == t for f, t in stamps.items())
-    fresh = ST.study("rotary_pendulum", values=values, out=str(tmp_path / "fresh"), workers=1)
+    fresh = ST.study("rotary_pendulum", values=values, out=str(tmp_path / "fresh"), workers=1,
+                     closed_horizon=20)
     assert resumed["points"] == fresh["points"]
     with open(os.path.join(out, "rotary_pendulum_fixed.json")) as f:
         assert json.load(f)["points"] == fresh["points"]

@@ -133,14 +133,14 @@ def _lazy_form(matrix, symbols, args: int):
     cache = {}
 
     def form(cls, p, *rest):
-        import sympy as sp
-
         *state, xp = rest
         if cls not in cache:
+            import sympy as sp
+
             expr, syms, q = matrix(cls)
-            cache[cls] = (expr, syms, q, sp.lambdify([syms] + q[:args], expr, "numpy"))
-        expr, syms, q, numeric = cache[cls]
-        names = [str(s) for s in syms]
+            cache[cls] = (expr, syms, q, sp.lambdify([syms] + q[:args], expr, "numpy"),
+                          [str(s) for s in syms])
+        expr, syms, q, numeric, names = cache[cls]
         if xp.name == "sympy":
             swap = {s: getattr(p, n) for s, n in zip(syms, names)}
             for symbols_, values in zip(q, state):
