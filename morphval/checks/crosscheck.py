@@ -123,19 +123,22 @@ def run(names=None, *, states: int = 100, seed: int = 0, progress=None) -> dict:
 
 
 def table(doc: dict) -> str:
-    """The cross-check as a plain-text table (systems, then morphs)."""
-    lines = [f"{'system':<17}{'variant':<9}{'states':>7}{'M rel err':>12}{'bias rel err':>14}"
+    """The cross-check as a plain-text table (systems, then morphs), columns as wide as
+    the longest name."""
+    w = max([len("system")] + [len(s["name"]) for s in doc["systems"]]) + 2
+    lines = [f"{'system':<{w}}{'variant':<9}{'states':>7}{'M rel err':>12}{'bias rel err':>14}"
              f"{'rescale err':>13}  result"]
     for s in doc["systems"]:
-        lines.append(f"{s['name']:<17}{s['variant']:<9}{s['states']:>7}"
+        lines.append(f"{s['name']:<{w}}{s['variant']:<9}{s['states']:>7}"
                      f"{s['mass_matrix_rel_err']:>12.1e}{s['bias_rel_err']:>14.1e}"
                      f"{s['dimensionless_rel_err']:>13.1e}  {'pass' if s['passed'] else 'FAIL'}")
     lines.append(f"(tolerance {doc['tolerance']:g} relative for M and bias)")
     if doc["morphs"]:
-        lines += ["", f"{'morph':<34}{'family':<13}{'engine':<10}{'order':>7}{'expected':>10}  result"]
-        for m in doc["morphs"]:
-            pair = f"{m['original']} -> {m['target']} ({m['parameter']})"
-            lines.append(f"{pair:<34}{m['family']:<13}{m['engine']:<10}{m['order']:>7.3f}"
+        pairs = [f"{m['original']} -> {m['target']} ({m['parameter']})" for m in doc["morphs"]]
+        w = max(len(p) for p in pairs) + 2
+        lines += ["", f"{'morph':<{w}}{'family':<13}{'engine':<10}{'order':>7}{'expected':>10}  result"]
+        for pair, m in zip(pairs, doc["morphs"]):
+            lines.append(f"{pair:<{w}}{m['family']:<13}{m['engine']:<10}{m['order']:>7.3f}"
                          f"{m['expected_order']:>10}  {'pass' if m['passed'] else 'FAIL'}")
     lines.append("")
     lines.append("ALL CHECKS PASSED" if doc["passed"] else "SOME CHECKS FAILED")

@@ -185,15 +185,15 @@ def text(doc: dict) -> str:
     return "\n".join(lines)
 
 
-def latex(doc_source, lim=None) -> str:
-    """The full form and (where derived) the limit, as LaTeX."""
+def latex(doc: dict) -> str:
+    """The full form and (where derived) the limit of a ``document``, as LaTeX."""
     import sympy as sp
 
     lines = []
-    for k, v in doc_source["equations"].items():
+    for k, v in doc["equations"].items():
         lines.append(f"{k} = {sp.latex(sp.Matrix(sp.sympify(v)))}")
-    if doc_source.get("limit"):
-        for k, v in doc_source["limit"].items():
+    if doc.get("limit"):
+        for k, v in doc["limit"].items():
             if v is not None:
                 lines.append(rf"\lim {k} = {sp.latex(sp.Matrix(sp.sympify(v)))}")
     return "\n".join(lines)

@@ -126,10 +126,10 @@ def analysis(cls) -> types.SimpleNamespace:
 
 
 # ---- the System ------------------------------------------------------------
-def _lazy_form(matrix, symbols, args: int):
-    """A static function (p, *state, xp) of a lazily derived matrix: ``matrix(cls)`` gives
-    it, ``symbols(cls)`` the parameter (or group) symbols it is written in; numpy by
-    lambdify, sympy by substitution of the symbols and the state."""
+def _lazy_form(matrix, args: int):
+    """A function (cls, p, *state, xp) of a lazily derived matrix: ``matrix(cls)`` gives it,
+    the parameter (or group) symbols it is written in and the state's symbols; numpy by
+    lambdify (once per class), sympy by substitution of the symbols and the state."""
     cache = {}
 
     def form(cls, p, *rest):
@@ -156,7 +156,7 @@ def _full(key: str, args: int):
         lag = derivation(cls.mechanism)
         return full_form(cls.mechanism)[key], list(cls.mechanism.symbols().values()), \
             [list(lag.q), list(lag.qd)]
-    return _lazy_form(matrix, None, args)
+    return _lazy_form(matrix, args)
 
 
 def _dimensionless(key: str, args: int):
@@ -167,7 +167,7 @@ def _dimensionless(key: str, args: int):
         rho, rho_d = [sp.Symbol(n, real=True) for n in cls.dimensionless_coordinates], \
             [sp.Symbol(f"{n}_d", real=True) for n in cls.dimensionless_coordinates]
         return getattr(a, key), [g.symbol for g in a.groups], [rho, rho_d]
-    return _lazy_form(matrix, None, args)
+    return _lazy_form(matrix, args)
 
 
 class _Bound:
