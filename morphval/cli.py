@@ -124,7 +124,7 @@ def cmd_crosscheck(args) -> int:
 
     E.integer("--states", args.states, lo=1, hi=MAX_STATES)
     E.integer("--seed", args.seed, lo=0, hi=2 ** 32 - 1)
-    if args.mjcf:
+    if args.mjcf is not None:
         return crosscheck_mjcf(args)
     names = check_names(args.systems) or list(S.SYSTEMS)
     doc = crosscheck.run(names, states=args.states, seed=args.seed,
@@ -164,7 +164,7 @@ def cmd_derive(args) -> int:
         rules[name.strip()] = expr.strip()
     if rules and not args.grow:
         raise BadInput("--rule needs --grow P (the parameter the rules are written in)")
-    repeating = args.repeating.split(",") if args.repeating else None
+    repeating = args.repeating.split(",") if args.repeating is not None else None
     if repeating is not None and len(repeating) != 3:
         raise BadInput(f"--repeating expects LENGTH,MASS,GRAVITY, got {args.repeating!r}")
     doc = summary.document(source, grow=args.grow, family=args.family, rules=rules,

@@ -228,6 +228,11 @@ CLI_CASES = st.one_of(
                                                  and not s.startswith("-"))),
     st.tuples(st.just("render"), st.sampled_from(NAMES), st.just("-o"),
               st.sampled_from(["/nonexistent/x.mp4", "x.avi", "/proc/x.mp4"])),
+    st.tuples(st.just("derive"), st.sampled_from(NAMES),
+              st.sampled_from(["--grow", "--family", "--repeating", "--rule"]),
+              st.sampled_from(["", "zz", "g", "1e3", "a,b", "L1,L1,g", "x=1", "=", "abc"])),
+    st.tuples(st.sampled_from(["derive", "crosscheck"]), st.just("--mjcf"),
+              st.sampled_from(["/nonexistent.xml", "/etc/hostname", "", "x.txt", "/proc"])),
 )
 
 

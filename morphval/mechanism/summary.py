@@ -61,6 +61,18 @@ def _source(source):
             coordinate_units(cls()), dimensions.system_repeating(cls), cls, None)
 
 
+def _check_grow(grow: str, params) -> None:
+    """``--grow`` names a length parameter (else InputError)."""
+    from ..errors import choice
+    from . import units
+
+    choice("--grow", grow, [n for n, _ in params])
+    unit = dict(params)[grow]
+    if units.parse_unit(grow, unit).dimensionality != units.kind_dimension("length"):
+        raise InputError("--grow", f"{grow} must be a length (epsilon = L_ref/{grow}), "
+                         f"its unit is {unit}")
+
+
 def _family(cls, grow: str | None, family: str | None, rules: dict | None):
     """The growth family: the system's (``family`` by name) when P is its growth parameter
     and no rules are given, else P grows under ``rules`` with everything else held."""
@@ -69,6 +81,9 @@ def _family(cls, grow: str | None, family: str | None, rules: dict | None):
     if cls is not None and cls.families and grow in (None, cls.growth_parameter) and not rules:
         return limit.family_of(cls(), family)
     if grow is None:
+        if family is not None:
+            raise InputError("--family", "the system has no growth families; give --grow P "
+                             "(and --rule NAME=EXPR) to grow one of its lengths")
         return None
     if family is not None and not rules:
         raise InputError("--family", f"names a system's own family; with --grow {grow} give "
@@ -86,6 +101,9 @@ def document(source, *, grow: str | None = None, family: str | None = None,
 
     name, lag, params, units, own, cls, mech = _source(source)
     repeating = tuple(repeating) if repeating else own
+    if grow is not None:
+        _check_grow(grow, params)
+    fam = _family(cls, grow, family, rules)  # every argument checked before the algebra
     dim = dimensions.dimensionless(lag, params, units, repeating)
     doc = {"system": name,
            "parameters": [{"name": n, "unit": u} for n, u in params],
@@ -98,7 +116,6 @@ def document(source, *, grow: str | None = None, family: str | None = None,
            "dimensionless": {"M": _text(dim.mass_matrix), "Cqd": _text(dim.coriolis),
                              "G": _text(dim.gravity), "B": _text(dim.input_matrix)},
            "coordinates": None, "order": None, "target": None, "sufficient_conditions": None}
-    fam = _family(cls, grow, family, rules)
     if fam is None:
         return doc
     lim = limit.morph(lag, params, units, fam, dim.repeating, getattr(cls, "morph_star", None),
