@@ -10,9 +10,11 @@ the thing measured is faster than the reference it names.
 * ``batched.cart_pole.ratio``: the same for 64 cart-poles stepped together by
   ``mujoco.batch`` on two threads with the law evaluated once per tick for the
   batch, over the bare batch;
-* ``analytic.<system>.ratio``: seconds of a MuJoCo rollout per simulated second
-  over seconds of the DOP853 ODE per simulated second (both closed loop), and
-  ``analytic.<system>.seconds_per_simulated_second``;
+* ``analytic.<system>.ratio``: a hand-written ``scipy.integrate.solve_ivp``
+  (DOP853, the same right-hand side M^-1 (B u - C q' - G) with the law, the same
+  rtol and atol, no sampling or monitors) over morphval's analytic engine, both
+  closed loop; ``mujoco_over_analytic``: a MuJoCo rollout's time over the
+  engine's; ``seconds_per_simulated_second``: the engine's;
 * ``study.ratio``: a study's wall time on one process over its wall time on
   two, with the wall times for 2 and 4 points.
 """
@@ -59,11 +61,28 @@ def closed_loop(duration: float = 5.0) -> dict:
         t_bare = _timed(bare)
         t_ode = _timed(lambda: simulate(system, engine="analytic", controller=ctrl, q0=q0,
                                         duration=duration))
+        t_scipy = _timed(lambda: _scipy_rollout(system, ctrl, q0, duration))
         out[name] = {"steps_per_second": steps / t_loop, "bare_steps_per_second": steps / t_bare,
                      "ratio": t_bare / t_loop}
         out[f"analytic_{name}"] = {"seconds_per_simulated_second": t_ode / duration,
-                                   "ratio": t_loop / t_ode}
+                                   "mujoco_over_analytic": t_loop / t_ode,
+                                   "ratio": t_scipy / t_ode}
     return out
+
+
+def _scipy_rollout(system, law, q0, duration: float):
+    """The closed loop as a user would write it for scipy: solve_ivp on the same field."""
+    from scipy.integrate import solve_ivp
+
+    from .sim.simulate import ODE_ATOL, ODE_RTOL
+
+    field, n = system.equations("full").accelerations_of, len(q0)
+
+    def rhs(t, y):
+        q, qd = y[:n], y[n:]
+        return np.concatenate([qd, field(q, qd, np.atleast_1d(law(t, q, qd)))])
+    return solve_ivp(rhs, (0.0, duration), np.concatenate([q0, np.zeros(n)]), method="DOP853",
+                     rtol=ODE_RTOL, atol=ODE_ATOL)
 
 
 def batched(nsim: int = 64, duration: float = 2.0) -> dict:
@@ -118,9 +137,11 @@ def table(doc: dict) -> str:
     b = doc["batched"]["cart_pole"]
     lines.append(f"{'cart_pole, batch of ' + str(b['nsim']):<28}{b['model_steps_per_second']:>10.0f}"
                  f"{b['bare_model_steps_per_second']:>14.0f}{b['ratio']:>8.2f}")
-    lines += ["", f"{'analytic ODE (closed loop)':<28}{'s per sim. s':>14}{'MuJoCo/ODE':>12}"]
+    lines += ["", f"{'analytic ODE (closed loop)':<28}{'s per sim. s':>14}{'MuJoCo/ODE':>12}"
+                  f"{'scipy/ODE':>11}"]
     for name, r in doc["analytic"].items():
-        lines.append(f"{name:<28}{r['seconds_per_simulated_second']:>14.3f}{r['ratio']:>12.2f}")
+        lines.append(f"{name:<28}{r['seconds_per_simulated_second']:>14.3f}"
+                     f"{r['mujoco_over_analytic']:>12.2f}{r['ratio']:>11.2f}")
     s = doc["study"]
     lines += ["", "study wall time [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in s["wall_seconds"].items()),
               f"study speed-up on two processes (4 points): {s['ratio']:.2f}"]

@@ -10,6 +10,7 @@ def test_closed_loop_and_batch_figures_are_positive_ratios():
     assert set(doc) >= {"cart_pole", "rotary_pendulum", "pendubot", "two_link"}
     for r in doc.values():
         assert math.isfinite(r["ratio"]) and r["ratio"] > 0
+    assert all(doc[f"analytic_{n}"]["mujoco_over_analytic"] > 0 for n in ("cart_pole", "two_link"))
     b = bench.batched(nsim=4, duration=0.05)
     assert b["nsim"] == 4 and b["ratio"] > 0
 
@@ -29,3 +30,22 @@ def test_batched_closed_loop_is_bit_identical_to_single_rollouts():
     for i in range(3):
         one = simulate(system, controller=law, q0=q0[i], duration=0.5)
         np.testing.assert_array_equal(one.q, q[:, i, :])
+
+
+def test_analytic_engine_agrees_with_a_hand_written_solve_ivp():
+    """The engine's ODE is scipy's on the same field: the cart-pole's closed loop from the
+    benchmark start ends at the same state over 10 s. Measured identical (the same DOP853
+    steps: the engine no longer caps them at the sample, it samples by dense output); the
+    bar 1e-8 leaves room for a step chosen differently, never for a different ODE."""
+    import numpy as np
+
+    import controllers
+    from morphval import systems
+    from morphval.sim.simulate import simulate
+
+    system = systems.get("cart_pole")
+    law = controllers.make(None, system, "full")
+    q0 = np.array(system.closed_loop_state)
+    ours = simulate(system, engine="analytic", controller=law, q0=q0, duration=10.0)
+    theirs = bench._scipy_rollout(system, law, q0, 10.0)
+    assert np.allclose(ours.q[-1], theirs.y[:2, -1], atol=1e-8, rtol=0)

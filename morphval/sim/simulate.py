@@ -182,6 +182,14 @@ def _dimensional(nominal: System, form: str):
     return lambda q, qd, u: (*sc.state_back(q, qd), sc.input_back(u))
 
 
+class _Failed(Exception):
+    """A failing evaluation inside a long step: the last accepted (t, y) and sample index."""
+
+    def __init__(self, t, y, k, cause):
+        super().__init__(str(cause))
+        self.t, self.y, self.k, self.cause = t, np.array(y), k, cause
+
+
 def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample, rtol, atol,
              limit):
     field = _ode_field(system, form, family, plant)
@@ -213,14 +221,14 @@ def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
         monitors.check(t, *to_dimensional(q, qd, u))
         ts.append(t), ys.append(y), us.append(u)
 
-    ts, ys, us = [], [], []
-    status, at, cause = "ok", None, None
-    try:
-        keep(0.0, np.concatenate([q0, qd0]))
-        solver = DOP853(rhs, 0.0, ys[0], duration, rtol=rtol, atol=atol, max_step=sample)
-        k = 1
+    def integrate(t0, y0, k, max_step):
+        """Step from (t0, y0), keeping the samples from index k; returns the solver."""
+        solver = DOP853(rhs, t0, y0, duration, rtol=rtol, atol=atol, max_step=max_step)
         while solver.status == "running":
-            message = solver.step()
+            try:
+                message = solver.step()
+            except (Diverged, ControllerSingularity, np.linalg.LinAlgError) as exc:
+                raise _Failed(solver.t, solver.y, k, exc) from exc
             if solver.status == "failed":
                 raise Diverged(f"integrator failed: {message}")
             dense = solver.dense_output()
@@ -228,6 +236,20 @@ def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
                 keep(float(times[k]), dense(times[k]))
                 k += 1
             _check_state(solver.t, solver.y[:n], solver.y[n:], limit)
+        return solver
+
+    ts, ys, us = [], [], []
+    status, at, cause = "ok", None, None
+    try:
+        keep(0.0, np.concatenate([q0, qd0]))
+        try:  # steps as long as the tolerances allow (DOP853's dense output gives the samples)
+            integrate(0.0, ys[0], 1, np.inf)
+        except _Failed as failed:  # find where it fails to within a sample: step again from
+            failed_at.clear()      # the last accepted state, at most a sample at a time
+            try:
+                integrate(failed.t, failed.y, failed.k, sample)
+            except _Failed as again:
+                raise again.cause from None
     except Stop as stop:
         status, at, cause = stop.status, monitors.first[stop.monitor], stop.cause
     except (Diverged, ControllerSingularity, np.linalg.LinAlgError) as exc:
