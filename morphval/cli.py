@@ -127,9 +127,26 @@ def cmd_crosscheck(args) -> int:
     if args.mjcf is not None:
         return crosscheck_mjcf(args)
     names = check_names(args.systems) or list(S.SYSTEMS)
+    if args.sampled:
+        return crosscheck_sampled(args, names)
     doc = crosscheck.run(names, states=args.states, seed=args.seed,
                          progress=lambda r: progress(f"  {r.name}: checked {r.states} states"))
     emit(doc, args.json, crosscheck.table(doc))
+    return EXIT_OK if doc["passed"] else EXIT_FAILED
+
+
+def crosscheck_sampled(args, names) -> int:
+    """``crosscheck --sampled``: MuJoCo's held law against the held ODE, and the continuous
+    law against the held one, for each named system with a default law."""
+    from .checks import sampled
+
+    doc = {"sampled_data": [], "tolerance": sampled.TOLERANCE}
+    for name in names:
+        if S.lookup(name).default_controller is not None:
+            doc["sampled_data"].append(sampled.sampled_data(name))
+            progress(f"  {name}: sampled-data runs done")
+    doc["passed"] = all(d["mujoco_vs_held"] <= sampled.TOLERANCE for d in doc["sampled_data"])
+    emit(doc, args.json, sampled.table(doc))
     return EXIT_OK if doc["passed"] else EXIT_FAILED
 
 
@@ -214,7 +231,8 @@ def cmd_simulate(args) -> int:
     controller = (controllers.make(args.controller, system, args.form)
                   if args.controller is not None else None)
     traj = simulate(system, form=args.form, engine=args.engine, variant=args.variant,
-                    controller=controller, q0=q0, qd0=qd0, duration=args.duration)
+                    controller=controller, q0=q0, qd0=qd0, duration=args.duration,
+                    hold=args.hold)
     if args.out:
         traj.save(args.out)
     text = (f"{system.name} ({args.form}, {args.engine}, {args.variant}) "
@@ -362,6 +380,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--states", type=int, default=100, help="random states per parameter set")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--mjcf", metavar="FILE", help="an existing planar MJCF, read into a description")
+    p.add_argument("--sampled", action="store_true",
+                   help="the held law (MuJoCo's) against the continuous one, per default law")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_crosscheck)
 
@@ -386,6 +406,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--variant", default="joint", choices=("joint", "contact"))
     p.add_argument("--duration", type=float, default=5.0, help="in the form's time units")
     p.add_argument("--out", metavar="FILE", help="save the trajectory (.csv or .npz)")
+    p.add_argument("--hold", type=float, metavar="DT",
+                   help="analytic: evaluate the law every DT and hold it (MuJoCo's per-step hold)")
     p.add_argument("--every", type=int, default=1, metavar="N",
                    help="--json: keep every Nth sample (and the last)")
     p.add_argument("--json", action="store_true")

@@ -208,7 +208,7 @@ CLI_CASES = st.one_of(
                                          "abc", "", "1e-400", "0x10"]))),
     st.tuples(st.just("simulate"), st.sampled_from(NAMES),
               st.sampled_from(["--duration", "--every", "--form", "--engine", "--variant",
-                               "--controller", "--out"]),
+                               "--controller", "--out", "--hold"]),
               st.sampled_from(["nan", "-1", "0", "1e300", "abc", "/proc/x.csv", "x.txt", ""])),
     st.tuples(st.sampled_from(["crosscheck", "report"]), st.just("--states"),
               st.sampled_from(["-1", "0", "100000000", "abc", "1.5", "nan"])),

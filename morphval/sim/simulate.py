@@ -93,7 +93,8 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
              duration: float = 5.0, timestep: float | None = None, integrator: str = "RK4",
              sample: float | None = None, family: str | None = None,
              rtol: float = ODE_RTOL, atol: float = ODE_ATOL,
-             state_limit: float = STATE_LIMIT, plant: System | None = None) -> Trajectory:
+             state_limit: float = STATE_LIMIT, plant: System | None = None,
+             hold: float | None = None) -> Trajectory:
     """Roll ``system`` out for ``duration`` (in the form's time units) from (q0, qd0).
 
     ``controller(t, q, qd) -> u`` acts in the form's coordinates and units;
@@ -103,7 +104,10 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
     true physics where it differs from the nominal ``system`` that defines the
     coordinates and that the controller knows (the two-link arm's unknown
     load): it is then integrated in dimensional form and mapped through the
-    nominal scaling. Every argument is checked (``errors.InputError``).
+    nominal scaling. ``hold`` (analytic engine only): the law is evaluated every
+    ``hold`` (the form's time units) and its input held in between, the zero-order
+    hold MuJoCo applies per step (``None``: the law acts continuously). Every
+    argument is checked (``errors.InputError``).
     """
     if not isinstance(system, System):
         raise E.InputError("system", f"must be a System, got {type(system).__name__}")
@@ -130,10 +134,16 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
         sample = (min(duration / 100, 1e-2) if sample is None
                   else E.real("sample", sample, lo=0, hi=duration, lo_open=True))
         _check_steps(duration / sample, "duration / sample")
+        if hold is not None:
+            hold = E.real("hold", hold, lo=0, hi=duration, lo_open=True)
+            _check_steps(duration / hold, "duration / hold")
         run = _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
-                       rtol, atol, state_limit)
-        settings = {"method": "DOP853", "rtol": rtol, "atol": atol}
+                       rtol, atol, state_limit, hold)
+        settings = {"method": "DOP853", "rtol": rtol, "atol": atol, "hold": hold}
     else:
+        if hold is not None:
+            raise E.InputError("hold", "MuJoCo holds the input over each step already; "
+                               "hold is for the analytic engine")
         E.choice("integrator", integrator, INTEGRATORS)
         if timestep is not None:
             timestep = E.real("timestep", timestep, lo=1e-7, hi=0.1)
@@ -182,6 +192,10 @@ def _dimensional(nominal: System, form: str):
     return lambda q, qd, u: (*sc.state_back(q, qd), sc.input_back(u))
 
 
+class _Done(Exception):
+    """The held-law integration reached the end."""
+
+
 class _Failed(Exception):
     """A failing evaluation inside a long step: the last accepted (t, y) and sample index."""
 
@@ -191,7 +205,7 @@ class _Failed(Exception):
 
 
 def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample, rtol, atol,
-             limit):
+             limit, hold=None):
     field = _ode_field(system, form, family, plant)
     nominal, true = _model_systems(system, form, family, plant)
     to_dimensional = _dimensional(nominal, form)
@@ -199,8 +213,10 @@ def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
     n, m = len(q0), len(system.inputs)
     times = np.arange(0.0, duration + sample / 2, sample)
 
+    held = []  # under a zero-order hold: the input of the current interval
+
     def inputs(t, q, qd):
-        return _control(controller, t, q, qd, m)
+        return held[-1] if held else _control(controller, t, q, qd, m)
 
     failed_at = []
 
@@ -221,9 +237,10 @@ def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
         monitors.check(t, *to_dimensional(q, qd, u))
         ts.append(t), ys.append(y), us.append(u)
 
-    def integrate(t0, y0, k, max_step):
-        """Step from (t0, y0), keeping the samples from index k; returns the solver."""
-        solver = DOP853(rhs, t0, y0, duration, rtol=rtol, atol=atol, max_step=max_step)
+    def integrate(t0, y0, k, max_step, end=duration):
+        """Step from (t0, y0) to ``end``, keeping the samples from index k; returns the
+        solver and the next sample's index."""
+        solver = DOP853(rhs, t0, y0, end, rtol=rtol, atol=atol, max_step=max_step)
         while solver.status == "running":
             try:
                 message = solver.step()
@@ -236,12 +253,26 @@ def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
                 keep(float(times[k]), dense(times[k]))
                 k += 1
             _check_state(solver.t, solver.y[:n], solver.y[n:], limit)
-        return solver
+        return solver, k
+
+    def held_law():
+        """The law sampled every ``hold`` and held between (MuJoCo's ctrl per step)."""
+        t, y, k = 0.0, ys[0], 1
+        for t0 in np.arange(0.0, duration, hold):
+            held[:] = [_control(controller, t0, y[:n], y[n:], m)]
+            try:
+                solver, k = integrate(t0, y, k, np.inf, min(t0 + hold, duration))
+            except _Failed as failed:
+                raise failed.cause from None
+            y = solver.y
 
     ts, ys, us = [], [], []
     status, at, cause = "ok", None, None
     try:
         keep(0.0, np.concatenate([q0, qd0]))
+        if hold is not None:
+            held_law()
+            raise _Done
         try:  # steps as long as the tolerances allow (DOP853's dense output gives the samples)
             integrate(0.0, ys[0], 1, np.inf)
         except _Failed as failed:  # find where it fails to within a sample: step again from
@@ -250,6 +281,8 @@ def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
                 integrate(failed.t, failed.y, failed.k, sample)
             except _Failed as again:
                 raise again.cause from None
+    except _Done:
+        pass
     except Stop as stop:
         status, at, cause = stop.status, monitors.first[stop.monitor], stop.cause
     except (Diverged, ControllerSingularity, np.linalg.LinAlgError) as exc:

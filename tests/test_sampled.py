@@ -1,0 +1,39 @@
+"""Sampled-data truth: MuJoCo holds the law over each step; the analytic engine, told to
+hold it too, is the same closed loop, and the continuous law differs from it to first
+order in the hold."""
+import numpy as np
+import pytest
+
+import controllers
+from morphval import systems as S
+from morphval.checks import sampled
+from morphval.errors import InputError
+from morphval.sim.simulate import simulate
+
+
+def test_mujoco_is_the_held_ode_and_the_hold_is_first_order():
+    doc = sampled.sampled_data("cart_pole", duration=3.0)
+    assert doc["mujoco_vs_held"] <= sampled.TOLERANCE  # measured 5e-11 over 10 s
+    assert all(p["status"] == "ok" for p in doc["points"])
+    diffs = [p["continuous_vs_held"] for p in doc["points"]]
+    assert diffs[0] > diffs[1] > diffs[2] > 0
+    assert abs(doc["order"] - 1) <= 0.1  # a zero-order hold lags by dt/2: order 1 (1.002)
+
+
+def test_the_check_can_fail():
+    """The continuous law is not MuJoCo's: over 3 s it is 1e6 times further off."""
+    system = S.get("cart_pole")
+    law = controllers.make(None, system, "full")
+    q0 = system.closed_loop_state
+    mj = simulate(system, controller=law, q0=q0, duration=3.0)
+    cont = simulate(system, engine="analytic", controller=law, q0=q0, duration=3.0, sample=1e-3)
+    assert np.max(np.abs(mj.q - cont.q[: len(mj.q)])) > 1e3 * sampled.TOLERANCE
+
+
+@pytest.mark.parametrize("kwargs,message", [
+    (dict(engine="analytic", hold=0.0), "hold"), (dict(engine="analytic", hold=-1e-3), "hold"),
+    (dict(engine="analytic", hold=float("nan")), "hold"), (dict(hold=1e-3), "analytic engine"),
+    (dict(engine="analytic", hold=1e-9, duration=1.0), "exceeds the limit")])
+def test_bad_holds_are_input_errors(kwargs, message):
+    with pytest.raises(InputError, match=message):
+        simulate(S.get("cart_pole"), **{"duration": 0.1, **kwargs})
