@@ -34,8 +34,8 @@ def initial_states(system, rng, n=3):
 @pytest.mark.parametrize("name", SYSTEM_NAMES)
 def test_mujoco_matches_the_analytic_ode(name, rng):
     system = S.get(name)
-    # a double pendulum is chaotic: its 1 ms RK4 error grows from 1e-9 to 4e-5 over 2 s
-    # (measured, cart_double_pole); over 0.5 s it stays below 1e-8
+    # a double pendulum is chaotic: its 1 ms RK4 error grows to 4e-5 over 2 s (measured,
+    # cart_double_pole); over 0.5 s it is 4.6e-8 at worst, within the 1e-6 bar
     duration = 2.0 if len(system.coordinates) == 2 else 0.5
     for q0, qd0 in initial_states(system, rng):
         ode = simulate(system, engine="analytic", q0=q0, qd0=qd0, duration=duration, sample=1e-3)
