@@ -145,7 +145,7 @@ def crosscheck_sampled(args, names) -> int:
         if S.lookup(name).default_controller is not None:
             doc["sampled_data"].append(sampled.sampled_data(name))
             progress(f"  {name}: sampled-data runs done")
-    doc["passed"] = all(d["mujoco_vs_held"] <= sampled.TOLERANCE for d in doc["sampled_data"])
+    doc["passed"] = all(sampled.passed(d) for d in doc["sampled_data"])
     emit(doc, args.json, sampled.table(doc))
     return EXIT_OK if doc["passed"] else EXIT_FAILED
 

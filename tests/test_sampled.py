@@ -13,6 +13,7 @@ from morphval.sim.simulate import simulate
 
 def test_mujoco_is_the_held_ode_and_the_hold_is_first_order():
     doc = sampled.sampled_data("cart_pole", duration=3.0)
+    assert doc["status"] == "ok" and sampled.passed(doc)
     assert doc["mujoco_vs_held"] <= sampled.TOLERANCE  # measured 5e-11 over 10 s
     assert all(p["status"] == "ok" for p in doc["points"])
     diffs = [p["continuous_vs_held"] for p in doc["points"]]
@@ -37,3 +38,9 @@ def test_the_check_can_fail():
 def test_bad_holds_are_input_errors(kwargs, message):
     with pytest.raises(InputError, match=message):
         simulate(S.get("cart_pole"), **{"duration": 0.1, **kwargs})
+
+
+def test_a_diverged_run_fails_the_check():
+    """A run cut short proves nothing: differences over what is left must not pass."""
+    doc = {"status": "diverged", "mujoco_vs_held": 0.0}
+    assert not sampled.passed(doc)

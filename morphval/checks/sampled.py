@@ -10,7 +10,9 @@ system's default law from its ``closed_loop_state`` (full form) this measures
   coordinate difference over the run: the same sampled-data system on two engines;
 * ``points``: for each hold dt, the continuous law against the held one;
 * ``order``: the fitted p in that difference ~ dt^p (a zero-order hold lags the law
-  by dt/2 on average, so p = 1).
+  by dt/2 on average, so p = 1);
+* ``status``: ``ok`` only when every run ended ok (else the first other status, the
+  order None and the check failed: differences over a truncated run prove nothing).
 """
 from __future__ import annotations
 
@@ -47,16 +49,24 @@ def sampled_data(name: str, *, duration: float = 10.0, holds=HOLDS) -> dict:
     mujoco = simulate(system, controller=law, q0=q0, duration=duration, timestep=holds[-1])
     held = simulate(system, engine="analytic", controller=law, q0=q0, duration=duration,
                     sample=holds[-1], hold=holds[-1])
+    statuses = [r.status for r in (continuous, mujoco, held)] + [p["status"] for p in points]
+    status = next((s for s in statuses if s != "ok"), "ok")
     return {"system": name, "law": law.name, "duration": duration, "points": points,
-            "mujoco_vs_held": _difference(mujoco, held),
+            "status": status, "mujoco_vs_held": _difference(mujoco, held),
             "order": -fit_order([p["hold"] for p in points],
-                                [p["continuous_vs_held"] for p in points])}
+                                [p["continuous_vs_held"] for p in points])
+            if status == "ok" else None}
 
 
 def _difference(a, b) -> float:
     """max |q_a - q_b| over the samples both runs share (both sampled on one grid)."""
     k = min(len(a.t), len(b.t))
     return float(np.max(np.abs(a.q[:k] - b.q[:k])))
+
+
+def passed(d: dict) -> bool:
+    """Every run ok and MuJoCo within TOLERANCE of the held ODE."""
+    return d["status"] == "ok" and d["mujoco_vs_held"] <= TOLERANCE
 
 
 def table(doc: dict) -> str:
@@ -66,8 +76,9 @@ def table(doc: dict) -> str:
              + " ms   order" if doc["sampled_data"] else "no system with a default law"]
     for d in doc["sampled_data"]:
         diffs = ", ".join(f"{p['continuous_vs_held']:.2e}" for p in d["points"])
+        order = f"{d['order']:.2f}" if d["order"] is not None else f"- ({d['status']})"
         lines.append(f"{d['system']:<18}{d['law']:<24}{d['mujoco_vs_held']:>15.1e}  {diffs}"
-                     f"   {d['order']:.2f}")
+                     f"   {order}")
     lines.append(f"(MuJoCo against the held ODE within {doc['tolerance']:g}: "
                  f"{'passed' if doc['passed'] else 'FAILED'})")
     return "\n".join(lines)
