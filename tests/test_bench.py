@@ -34,9 +34,9 @@ def test_batched_closed_loop_is_bit_identical_to_single_rollouts():
 
 def test_analytic_engine_agrees_with_a_hand_written_solve_ivp():
     """The engine's ODE is scipy's on the same field: the cart-pole's closed loop from the
-    benchmark start ends at the same state over 10 s. Measured identical (the same DOP853
-    steps: the engine no longer caps them at the sample, it samples by dense output); the
-    bar 1e-8 leaves room for a step chosen differently, never for a different ODE."""
+    benchmark start ends at the same state over 10 s: identical (the same DOP853 steps: the
+    engine no longer caps them at the sample, it samples by dense output); the
+    same code on the same numbers gives the same bits, so nothing less is accepted."""
     import numpy as np
 
     import controllers
@@ -48,4 +48,4 @@ def test_analytic_engine_agrees_with_a_hand_written_solve_ivp():
     q0 = np.array(system.closed_loop_state)
     ours = simulate(system, engine="analytic", controller=law, q0=q0, duration=10.0)
     theirs = bench._scipy_rollout(system, law, q0, 10.0)
-    assert np.allclose(ours.q[-1], theirs.y[:2, -1], atol=1e-8, rtol=0)
+    np.testing.assert_array_equal(ours.q[-1], theirs.y[:2, -1])

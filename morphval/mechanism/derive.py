@@ -47,6 +47,7 @@ Modeling and Control*, eq 7.51):
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -197,8 +198,10 @@ def mass_centres(mech: Mechanism, q) -> dict:
     return {name: c.cartesian() for name, c in _centres(mech, frames(mech, q)).items()}
 
 
+@functools.lru_cache(maxsize=None)
 def derive(mech: Mechanism) -> Lagrangian:
-    """T, V and B of ``mech`` in its parameter symbols (``Mechanism.symbols``)."""
+    """T, V and B of ``mech`` in its parameter symbols (``Mechanism.symbols``); cached per
+    description (a frozen, hashable value), as every form and the morph start here."""
     import sympy as sp
 
     q, qd = coordinates(*mech.coordinates)

@@ -21,14 +21,7 @@ import dataclasses
 
 from ..errors import InputError
 from .description import Mechanism
-
-
-def _text(x):
-    import sympy as sp
-
-    if isinstance(x, sp.MatrixBase):
-        return [[sp.sstr(v) for v in row] for row in x.tolist()]
-    return sp.sstr(x)
+from .limit import _text
 
 
 def _simplify(x):
@@ -104,7 +97,12 @@ def document(source, *, grow: str | None = None, family: str | None = None,
     if grow is not None:
         _check_grow(grow, params)
     fam = _family(cls, grow, family, rules)  # every argument checked before the algebra
-    dim = dimensions.dimensionless(lag, params, units, repeating)
+    lim = None
+    if fam is not None:
+        star = getattr(cls, "morph_star", None)
+        lim = (limit.morph_mechanism(mech, fam, repeating, star) if mech is not None else
+               limit.morph(lag, params, units, fam, repeating, star, _thesis_signs(cls)))
+    dim = lim.dimensionless if lim else dimensions.dimensionless(lag, params, units, repeating)
     doc = {"system": name,
            "parameters": [{"name": n, "unit": u} for n, u in params],
            "coordinates_full": [{"name": str(q), "unit": u} for q, u in zip(lag.q, units)],
@@ -116,10 +114,8 @@ def document(source, *, grow: str | None = None, family: str | None = None,
            "dimensionless": {"M": _text(dim.mass_matrix), "Cqd": _text(dim.coriolis),
                              "G": _text(dim.gravity), "B": _text(dim.input_matrix)},
            "coordinates": None, "order": None, "target": None, "sufficient_conditions": None}
-    if fam is None:
+    if lim is None:
         return doc
-    lim = limit.morph(lag, params, units, fam, dim.repeating, getattr(cls, "morph_star", None),
-                      _rightward(mech) if mech is not None else _thesis_signs(cls))
     summary = lim.asdict()
     doc.update(family=summary["family"], grow=fam.parameter,
                coordinates=summary["coordinates"], order=lim.order, limit=summary["equations"],
@@ -138,14 +134,6 @@ def _thesis_signs(cls) -> dict:
 
     S = cls.scaling_terms(cls().params, NUMPY)["S"]
     return {q: int(np.sign(s)) for q, s in zip(cls.coordinates, S)}
-
-
-def _rightward(mech):
-    import functools
-
-    from . import limit
-
-    return functools.partial(limit._rightward, mech)
 
 
 def _target(cls, mech, lim):

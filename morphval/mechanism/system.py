@@ -33,7 +33,7 @@ from dataclasses import make_dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..systems.base import Framing, GrowthFamily, Params, System, param
+from ..systems.base import Framing, GrowthFamily, Params, System, param, sympy_backend
 from . import mjcf as mjcf_mod
 from .description import Hinge, Link, Mechanism, Slide
 
@@ -58,9 +58,8 @@ def _camel(name: str) -> str:
 
 
 # ---- the symbolic work, once per mechanism ---------------------------------
-@functools.lru_cache(maxsize=None)
 def derivation(mech: Mechanism):
-    """``derive.derive(mech)``, cached."""
+    """``derive.derive(mech)`` (cached there)."""
     from .derive import derive
 
     return derive(mech)
@@ -98,12 +97,13 @@ def analysis(cls) -> types.SimpleNamespace:
     mech = cls.mechanism
     repeating = (cls.reference_length, cls.reference_mass, gravity_parameter(mech))
     params = [(p.name, p.unit) for p in mech.parameters]
-    dim = dimensions.dimensionless(derivation(mech), params, limit.joint_units(mech), repeating)
-    if cls.families:
+    if cls.families:  # the morph made the Lagrangian dimensionless on its way
         lim = _limit(cls, cls.families[0].name)
-        coords, factors = lim.coordinates, lim.inputs
+        dim, coords, factors = lim.dimensionless, lim.coordinates, lim.inputs
     else:
         lim = None
+        dim = dimensions.dimensionless(derivation(mech), params, limit.joint_units(mech),
+                                       repeating)
         coords = tuple(limit.Coordinate(n, str(q), None, 1, s)
                        for n, q, s in zip(dim.coordinates, dim.q, dim.coordinate_scales))
         factors = (sp.Integer(1),) * len(mech.actuators)
@@ -235,7 +235,7 @@ class DescribedSystem(System):
 
     # ---- morphing ----------------------------------------------------------
     def morphed_group_names(self):
-        return tuple(self.target.groups(self.target.Params.symbols(), _sympy()).keys() - {"gamma"})
+        return tuple(self.target.groups(self.target.Params.symbols(), sympy_backend()).keys() - {"gamma"})
 
     def morphed_groups(self, family=None):
         return self.target_system(family).dimensionless_groups()
@@ -301,12 +301,6 @@ def _renamed(x, names: dict):
     if isinstance(x, dict):
         return {names.get(str(a), a): _renamed(b, names) for a, b in x.items()}
     return x.xreplace({s: names[str(s)] for s in x.free_symbols if str(s) in names})
-
-
-def _sympy():
-    from ..systems.base import sympy_backend
-
-    return sympy_backend()
 
 
 def _value(expr, cls, p, xp):
