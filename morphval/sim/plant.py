@@ -74,6 +74,27 @@ class MujocoPlant:
         mujoco.mj_fullM(self.model, self.data, self._M)
         return self.J.T @ self._M @ self.J, self.J.T @ (self.data.qfrc_bias - self.data.qfrc_passive)
 
+    def stacked(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
+        """``mass_matrix_and_bias`` at each of N states, q and q' as (N, n) arrays: M as
+        (N, n, n) and the bias as (N, n), one ``mj_forward`` per state and the reduction
+        applied to all at once."""
+        m, d = self.model, self.data
+        qpos, qvel = np.asarray(q, float) @ self.J.T, np.asarray(qd, float) @ self.J.T
+        M, bias = np.zeros((len(qpos), m.nv, m.nv)), np.empty((len(qpos), m.nv))
+        d.ctrl[:] = 0
+        for i in range(len(qpos)):
+            d.qpos[:], d.qvel[:] = qpos[i], qvel[i]
+            mujoco.mj_forward(m, d)
+            mujoco.mj_fullM(m, d, M[i])
+            np.subtract(d.qfrc_bias, d.qfrc_passive, out=bias[i])
+        return self.J.T @ M @ self.J, bias @ self.J
+
+    def stacked_accelerations(self, q, qd, u) -> np.ndarray:
+        """``accelerations`` at each of N states ((N, n) and (N, m) arrays)."""
+        M, bias = self.stacked(q, qd)
+        rhs = np.asarray(u, float) @ self.input_matrix().T - bias
+        return np.linalg.solve(M, rhs[..., None])[..., 0]
+
     def bias(self, q, qd) -> np.ndarray:
         """J^T (qfrc_bias - qfrc_passive): the thesis's C(q, q') q' + G(q), plus the
         joints' damping D q' where a model has any (zero for the thesis's)."""

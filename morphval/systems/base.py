@@ -77,6 +77,14 @@ MATH = types.SimpleNamespace(
 )
 
 
+#: numpy on N states at once (``Equations.stacked``): each coordinate an array of N
+#: values, matrices as nested lists of arrays and constants, stacked afterwards
+STACKED = types.SimpleNamespace(
+    name="stacked", sin=np.sin, cos=np.cos, sqrt=np.sqrt, pi=np.pi,
+    matrix=MATH.matrix, vector=MATH.vector,
+)
+
+
 def sympy_backend():
     """The sympy namespace the equations accept in place of numpy."""
     import sympy as sp
@@ -296,6 +304,53 @@ class Equations:
         """``accelerations`` without the argument checks (numpy arrays of the right shape)."""
         rhs = self.input_matrix() @ u - self.bias(q, qd)
         return np.linalg.solve(self.mass_matrix(q), rhs)
+
+    def stacked(self) -> "Stacked":
+        """These equations on N states at once: (N, n) arrays in, stacked arrays out."""
+        return Stacked(self)
+
+
+class Stacked:
+    """An ``Equations`` evaluated on N states at once, q and q' as (N, n) arrays: M as
+    (N, n, n), C q', G and q'' as (N, n). Equations written against the backends run once
+    on the ``STACKED`` backend; others (a described system's lambdified numpy) run per
+    state and are stacked."""
+
+    def __init__(self, e: Equations):
+        self.e = e
+        n = len(e.coordinates)
+        self.elementwise = isinstance(e._mass(e.p, [0.1] * n, STACKED), list)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        e = self.e
+        if not self.elementwise:
+            return np.array([e.mass_matrix(x) for x in q]).reshape(len(q), *[len(e.coordinates)] * 2)
+        return _stack(e._mass(e.p, list(q.T), STACKED), len(q))
+
+    def coriolis_forces(self, q, qd) -> np.ndarray:
+        """C(q, q') q'."""
+        e = self.e
+        if not self.elementwise:
+            return np.array([e.coriolis_matrix(x, v) @ v for x, v in zip(q, qd)]).reshape(q.shape)
+        return (_stack(e._coriolis(e.p, list(q.T), list(qd.T), STACKED), len(q)) @ qd[..., None])[..., 0]
+
+    def gravity(self, q) -> np.ndarray:
+        e = self.e
+        if not self.elementwise:
+            return np.array([e.gravity(x) for x in q]).reshape(q.shape)
+        return _stack(STACKED.vector(e._gravity(e.p, list(q.T), STACKED)), len(q))
+
+    def accelerations(self, q, qd, u) -> np.ndarray:
+        """q'' = M^-1 (B u - C q' - G) at each state (eq 3.1.21)."""
+        rhs = u @ self.e.input_matrix().T - self.coriolis_forces(q, qd) - self.gravity(q)
+        return np.linalg.solve(self.mass_matrix(q), rhs[..., None])[..., 0]
+
+
+def _stack(entries, N: int) -> np.ndarray:
+    """A nested list of arrays of N values and constants as one (N, ...) array."""
+    if isinstance(entries, list):
+        return np.stack([_stack(x, N) for x in entries], axis=1)
+    return np.broadcast_to(np.asarray(entries, float), (N,))
 
 
 def _solve(M, b) -> list:
@@ -604,7 +659,18 @@ class System:
     # ---- shared helpers ---------------------------------------------------
     def random_state(self, rng: np.random.Generator):
         """A random (q, q') within ``state_ranges`` and +-``rate_range``."""
+        q, qd, _ = self.random_states(rng, 1)
+        return q[0], qd[0]
+
+    def random_states(self, rng: np.random.Generator, count: int, inputs: int = 0):
+        """``count`` random (q, q', u) as (count, n), (count, n) and (count, ``inputs``)
+        arrays, q in ``state_ranges``, q' in +-``rate_range`` and u in [-1, 1]: the very
+        numbers ``rng.uniform`` would draw state by state, q, then q', then u
+        (``Generator.uniform`` is lo + (hi - lo) U of the same stream)."""
         lo, hi = np.array(self.state_ranges, float).T
-        q = rng.uniform(lo, hi)
-        qd = rng.uniform(-self.rate_range, self.rate_range, size=len(q))
-        return q, qd
+        rate = np.full(len(lo), float(self.rate_range))
+        lo = np.concatenate([lo, -rate, -np.ones(inputs)])
+        hi = np.concatenate([hi, rate, np.ones(inputs)])
+        x = lo + (hi - lo) * rng.random((count, len(lo)))
+        n = len(rate)
+        return x[:, :n], x[:, n:2 * n], x[:, 2 * n:]
