@@ -1,5 +1,7 @@
 """The command line: JSON contract keys, exit codes 0/1/2, one-line errors."""
 import json
+import subprocess
+import sys
 
 import mujoco
 import pytest
@@ -107,6 +109,17 @@ def test_simulate_json_names_the_law_that_ran(capsys):
                        "controlled_lagrangian_predictor", "--ic", "theta=0.2",
                        "--duration", "0.05", "--json")
     assert code == 0 and json.loads(out)["controller"] == "controlled_lagrangian_predictor"
+
+
+def test_crosscheck_of_the_thesis_systems_loads_no_symbolic_or_drawing_library():
+    """Startup: the thesis's systems need neither sympy (their equations are written
+    out), pint, matplotlib nor a renderer; a described system would load sympy."""
+    code = ("import sys; from morphval.cli import main; "
+            "assert main(['crosscheck', 'ball_arc', 'pendubot', '--states', '2']) == 0; "
+            "loaded = [m for m in ('sympy', 'pint', 'matplotlib', 'imageio') if m in sys.modules]; "
+            "assert not loaded, loaded")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
 
 
 def test_crosscheck_of_a_system_that_does_not_morph_checks_no_morph(capsys):

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from morphval.checks import crosscheck as cc
+from morphval.errors import InputError
 from morphval.systems import mjcf_util as mu
 from morphval import systems as S
 from morphval.sim.plant import MujocoPlant, reduction
@@ -55,6 +56,45 @@ def test_contact_variant_has_a_real_sphere_on_a_real_surface(name):
     mujoco.mj_forward(model, data)
     assert data.ncon >= 1  # the ball rests on the surface at qpos0
     assert model.body("ball").mass[0] == system.params.m
+
+
+@pytest.mark.parametrize("name", SYSTEM_NAMES)
+def test_stacked_states_are_the_per_state_ones(name, rng):
+    """The cross-check's stacked evaluation (many states at once) against one state at a
+    time. MuJoCo's reduced M, bias and accelerations: the same mj_forward per state,
+    measured bit-identical, so equal is the bar. The analytic forms (elementwise on the
+    stacked backend, or per state for a described system): rounding in the order of
+    the products, measured <= 1e-15 relative; 1e-13 is the bar. The random states are
+    the very ones ``random_state`` and ``uniform(-1, 1)`` draw in turn."""
+    system = S.get(name)
+    m = len(system.inputs)
+    draws = np.random.default_rng(5)
+    expected = [(*system.random_state(draws), draws.uniform(-1, 1, m)) for _ in range(30)]
+    q, qd, u = system.random_states(np.random.default_rng(5), 30, m)
+    np.testing.assert_array_equal(np.hstack([q, qd, u]), [np.concatenate(x) for x in expected])
+    plant = MujocoPlant(system)
+    M, bias = plant.stacked(q, qd)
+    one = [plant.mass_matrix_and_bias(x, v) for x, v in zip(q, qd)]
+    np.testing.assert_array_equal(M, [o[0] for o in one])
+    np.testing.assert_array_equal(bias, [o[1] for o in one])
+    np.testing.assert_array_equal(plant.stacked_accelerations(q, qd, u),
+                                  [plant.accelerations(*x) for x in zip(q, qd, u)])
+    for form in ("full", "dimensionless") + (("morphed",) if system.target else ()):
+        e = system.equations(form)
+        stacked = e.stacked()
+        for got, want in [(stacked.mass_matrix(q), [e.mass_matrix(x) for x in q]),
+                          (stacked.coriolis_forces(q, qd) + stacked.gravity(q),
+                           [e.bias(x, v) for x, v in zip(q, qd)]),
+                          (stacked.accelerations(q, qd, u),
+                           [e.accelerations_of(*x) for x in zip(q, qd, u)])]:
+            want = np.array(want)
+            assert got.shape == want.shape
+            assert np.max(np.abs(got - want)) <= 1e-13 * np.max(np.abs(want)), form
+
+
+def test_crosscheck_needs_a_state():
+    with pytest.raises(InputError, match="states"):
+        cc.check_system("cart_pole", states=0)
 
 
 def test_crosscheck_detects_a_wrong_model():

@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from . import morph
+from ..errors import InputError
 from ..sim.plant import MujocoPlant
 from ..systems import SYSTEMS, System, lookup, morphing
 
@@ -49,52 +50,60 @@ def parameter_sets(cls: type[System], n_random: int, rng: np.random.Generator) -
     return systems + [cls(p) for p in cls().extra_parameter_sets()]
 
 
-def mass_and_bias_errors(system: System, plant: MujocoPlant, q, qd, e=None) -> tuple[float, float]:
-    """Relative errors of MuJoCo's M and C q' + G against the analytic ones.
+def relative_errors(M_mj, bias_mj, M, Cqd, G) -> tuple[np.ndarray, np.ndarray]:
+    """Relative errors of MuJoCo's M and C q' + G against the analytic ones, per state of
+    stacked (..., n, n) and (..., n) arrays: M, max|dM| / max|M|; bias, max|db| /
+    (max|C q'| + max|G|), a scale free of the cancellations C q' + G can have."""
+    m_err = np.abs(M_mj - M).max(axis=(-2, -1)) / np.abs(M).max(axis=(-2, -1))
+    b_err = np.abs(bias_mj - (Cqd + G)).max(axis=-1) / (np.abs(Cqd).max(axis=-1)
+                                                         + np.abs(G).max(axis=-1))
+    return m_err, b_err
 
-    M: max|dM| / max|M|; bias: max|db| / (max|C q'| + max|G|), a scale free of
-    the cancellations C q' + G can have. One ``mj_forward`` at (q, q') gives both.
-    """
+
+def mass_and_bias_errors(system: System, plant: MujocoPlant, q, qd, e=None) -> tuple[float, float]:
+    """``relative_errors`` at one state; one ``mj_forward`` at (q, q') gives MuJoCo's."""
     e = e or system.equations("full")
-    M = e.mass_matrix(q)
-    Cqd, G = e.coriolis_matrix(q, qd) @ qd, e.gravity(q)
     M_mj, bias_mj = plant.mass_matrix_and_bias(q, qd)
-    m_err = np.abs(M_mj - M).max() / np.abs(M).max()
-    b_err = np.abs(bias_mj - (Cqd + G)).max() / (np.abs(Cqd).max() + np.abs(G).max())
+    m_err, b_err = relative_errors(M_mj, bias_mj, e.mass_matrix(q),
+                                   e.coriolis_matrix(q, qd) @ qd, e.gravity(q))
     return float(m_err), float(b_err)
 
 
 def rescale_error(system: System, q, qd, u, full=None, dimensionless=None) -> float:
-    """Dimensionless accelerations against the dimensional ones rescaled (relative);
-    ``full``, ``dimensionless``: the system's equations, where the caller holds them."""
+    """Dimensionless accelerations against the dimensional ones rescaled (relative, the
+    worst of the states where q, q', u are stacked (N, n) arrays); ``full``,
+    ``dimensionless``: the system's equations' ``stacked`` forms, where the caller holds them."""
     sc = system.scaling()
-    full = full or system.equations("full")
-    dimensionless = dimensionless or system.equations("dimensionless")
-    a_full = sc.acceleration(full.accelerations_of(q, qd, u))
+    full = full or system.equations("full").stacked()
+    dimensionless = dimensionless or system.equations("dimensionless").stacked()
+    q, qd, u = (np.atleast_2d(np.asarray(x, float)) for x in (q, qd, u))
+    a_full = sc.acceleration(full.accelerations(q, qd, u))
     qn, qnd = sc.state(q, qd)
-    a_dimless = dimensionless.accelerations_of(qn, qnd, sc.input(u))
-    return float(np.abs(a_dimless - a_full).max() / np.abs(a_full).max())
+    a_dimless = dimensionless.accelerations(qn, qnd, sc.input(u))
+    return float((np.abs(a_dimless - a_full).max(axis=-1) / np.abs(a_full).max(axis=-1)).max())
 
 
 def check_system(name: str, *, states: int = 100, n_random: int = 3, seed: int = 0) -> SystemResult:
+    """MuJoCo against the analytic forms at ``parameter_sets``, ``states`` random states
+    (and inputs) each, evaluated as stacked arrays."""
     cls = lookup(name)
+    if states < 1:
+        raise InputError("states", f"must be at least 1, got {states}")
     rng = np.random.default_rng(seed)
     m_err = b_err = u_err = r_err = 0.0
     sets = parameter_sets(cls, n_random, rng)
     for system in sets:
         plant = MujocoPlant(system)
-        u_err = max(u_err, float(np.max(np.abs(plant.input_matrix()
-                                                - system.equations().input_matrix()))))
-        point_mass = system.dimensionless_applies()
-        eom = system.equations("full")
-        dimensionless = system.equations("dimensionless") if point_mass else None
-        for _ in range(states):
-            q, qd = system.random_state(rng)
-            u = rng.uniform(-1, 1, len(system.inputs))
-            m, b = mass_and_bias_errors(system, plant, q, qd, eom)
-            m_err, b_err = max(m_err, m), max(b_err, b)
-            if point_mass:
-                r_err = max(r_err, rescale_error(system, q, qd, u, eom, dimensionless))
+        full = system.equations("full")
+        u_err = max(u_err, float(np.max(np.abs(plant.input_matrix() - full.input_matrix()))))
+        q, qd, u = system.random_states(rng, states, len(system.inputs))
+        eom = full.stacked()
+        m, b = relative_errors(*plant.stacked(q, qd), eom.mass_matrix(q),
+                               eom.coriolis_forces(q, qd), eom.gravity(q))
+        m_err, b_err = max(m_err, float(m.max())), max(b_err, float(b.max()))
+        if system.dimensionless_applies():
+            r_err = max(r_err, rescale_error(system, q, qd, u, eom,
+                                             system.equations("dimensionless").stacked()))
     passed = (m_err <= MUJOCO_TOLERANCE and b_err <= MUJOCO_TOLERANCE
               and u_err <= MUJOCO_TOLERANCE and r_err <= RESCALE_TOLERANCE)
     return SystemResult(name, "joint", len(sets), states * len(sets), m_err, b_err, u_err, r_err, passed)

@@ -54,37 +54,38 @@ def default_values(system: System, decades=DEFAULT_DECADES, points=DEFAULT_POINT
 
 
 def matched_states(system: System, n: int, seed: int):
-    """n random dimensionless (q, q', u) in the target's coordinates, O(1) each."""
+    """n random dimensionless (q, q', u) in the target's coordinates, O(1) each, as
+    (n, dim), (n, dim) and (n, m) arrays (drawn state by state: q, q', then u)."""
     rng = np.random.default_rng(seed)
-    dim = len(system.coordinates)
-    m = len(system.inputs)
-    return [(rng.uniform(-1.5, 1.5, dim), rng.uniform(-1.5, 1.5, dim), rng.uniform(-1, 1, m))
-            for _ in range(n)]
+    dim, m = len(system.coordinates), len(system.inputs)
+    half = np.repeat([1.5, 1.5, 1.0], [dim, dim, m])
+    x = -half + 2 * half * rng.random((n, 2 * dim + m))  # Generator.uniform's lo + (hi - lo) U
+    return x[:, :dim], x[:, dim:2 * dim], x[:, 2 * dim:]
 
 
 def _accelerations(system: System, engine: str):
-    """qn'' as a function of (qn, qn', un) for ``system`` on ``engine``."""
+    """qn'' as a function of stacked (qn, qn', un) for ``system`` on ``engine``."""
     if engine == "analytic":
-        return system.equations("dimensionless").accelerations
+        return system.equations("dimensionless").stacked().accelerations
     if engine != "mujoco":
         raise InputError("engine", f"must be analytic or mujoco, got {engine!r}")
     plant, sc = MujocoPlant(system), system.scaling()
 
     def accelerations(qn, qnd, un):
         q, qd = sc.state_back(qn, qnd)
-        return sc.acceleration(plant.accelerations(q, qd, sc.input_back(un)))
+        return sc.acceleration(plant.stacked_accelerations(q, qd, sc.input_back(un)))
     return accelerations
 
 
-def vector_field_error(original: System, target: System, states, engine: str) -> float:
+def vector_field_error(original: System, target, states, engine: str) -> float:
     """max over states of |qn''_original - qn''_target| at matched states, both in the
-    target's coordinates (``System.from_target`` and ``to_target``)."""
-    f_orig, f_target = _accelerations(original, engine), _accelerations(target, engine)
-
-    def error(q, qd, u):
-        a_orig, _ = original.to_target(f_orig(*original.from_target(q, qd), u), qd)
-        return float(np.max(np.abs(a_orig - f_target(q, qd, u))))
-    return max(error(q, qd, u) for q, qd, u in states)
+    target's coordinates (``System.from_target`` and ``to_target``); ``target``: the
+    target System, or its accelerations on ``engine`` where a sweep holds them."""
+    f_orig = _accelerations(original, engine)
+    f_target = _accelerations(target, engine) if isinstance(target, System) else target
+    q, qd, u = states
+    a_orig, _ = original.to_target(f_orig(*original.from_target(q, qd), u), qd)
+    return float(np.max(np.abs(a_orig - f_target(q, qd, u))))
 
 
 def fit_order(values, errors) -> float:
@@ -104,7 +105,8 @@ def convergence(name: str, *, family: str | None = None, values=None, engine: st
     values = default_values(system) if values is None else list(values)
     target = system.target_system(growth.name)
     samples = matched_states(target, states, seed)
-    errors = [vector_field_error(system.grow(v, growth.name), target, samples, engine)
+    f_target = _accelerations(target, engine)
+    errors = [vector_field_error(system.grow(v, growth.name), f_target, samples, engine)
               for v in values]
     order = fit_order(values, errors)
     return MorphResult(name, cls.target.name, cls.growth_parameter, growth.name, engine,
