@@ -12,7 +12,7 @@
     <default class="/"/>
   </default>
   <asset>
-    <texture name="sky" class="/" type="skybox" builtin="gradient" rgb1="0.22 0.35999999999999999 0.56000000000000005" rgb2="0.71999999999999997 0.80000000000000004 0.88" width="256" height="1536"/>
+    <texture name="sky" class="/" type="skybox" builtin="gradient" rgb1="0.22 0.35999999999999999 0.56000000000000005" rgb2="0.71999999999999997 0.80000000000000004 0.88" width="64" height="384"/>
     <texture name="grid" class="/" type="2d" builtin="checker" rgb1="0.56000000000000005 0.56000000000000005 0.53000000000000003" rgb2="0.44 0.44 0.41999999999999998" mark="edge" markrgb="0.35999999999999999 0.35999999999999999 0.34000000000000002" width="64" height="64"/>
     <material name="grid" class="/" texture="grid" texrepeat="8 8" reflectance="0"/>
   </asset>

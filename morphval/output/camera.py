@@ -166,7 +166,7 @@ def display_root(system: System, variant: str):
     root = system.mjcf(variant)
     if not any(t.type == "skybox" for t in root.asset.find_all("texture")):
         root.asset.add("texture", name="display_sky", type="skybox", builtin="gradient",
-                       rgb1=mu.SKY_TOP, rgb2=mu.SKY_HORIZON, width=256, height=1536)
+                       rgb1=mu.SKY_TOP, rgb2=mu.SKY_HORIZON, width=mu.SKY_SIZE, height=6 * mu.SKY_SIZE)
     if not root.worldbody.find_all("light"):
         root.worldbody.add("light", name="display_sun", pos=(0, -2, 4), dir=(0.3, 0.6, -1),
                            directional=True, castshadow=False)

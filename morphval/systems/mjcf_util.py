@@ -75,6 +75,10 @@ def new_model(name: str, g: float, *, timestep: float = 1e-3):
 #: the scene's colours: sky from zenith (SKY_TOP) to horizon (SKY_HORIZON), floor tiles
 SKY_TOP, SKY_HORIZON = (0.22, 0.36, 0.56), (0.72, 0.80, 0.88)
 FLOOR_RGB = ((0.56, 0.56, 0.53), (0.44, 0.44, 0.42))
+#: the sky's texels per cube face side: MuJoCo computes a builtin texture when it compiles,
+#: and 256 cost 3.6 ms of a 4.4 ms compile; a 640 x 480 view of the gradient rendered at
+#: 64 differs from 256 by at most 1/255 per channel (mean 0.13/255), at a fifth of the cost
+SKY_SIZE = 64
 
 
 def scene(root) -> None:
@@ -88,7 +92,7 @@ def scene(root) -> None:
     # MuJoCo's gradient sky: rgb1 above, rgb2 below; the lower half (under the floor) is
     # rarely seen, so the horizon colour runs on down to keep the join invisible
     root.asset.add("texture", name="sky", type="skybox", builtin="gradient",
-                   rgb1=SKY_TOP, rgb2=SKY_HORIZON, width=256, height=1536)
+                   rgb1=SKY_TOP, rgb2=SKY_HORIZON, width=SKY_SIZE, height=6 * SKY_SIZE)
     root.asset.add("texture", name="grid", type="2d", builtin="checker",
                    rgb1=FLOOR_RGB[0], rgb2=FLOOR_RGB[1], width=64, height=64,
                    mark="edge", markrgb=(0.36, 0.36, 0.34))
