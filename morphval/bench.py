@@ -21,11 +21,17 @@ reference it names.
   the engine's;
 * ``study.ratio``: a study's wall time on one process over its wall time on
   two, with the wall times for 2 and 4 points;
+* ``startup.ratio``: a bare ``python -c "import numpy, mujoco"`` process's wall time
+  over that of the whole ``morphval crosscheck`` of the thesis's seven systems at
+  ``STARTUP_STATES`` states per parameter set, with both times (``seconds``,
+  ``floor_seconds``): the cross-check's cost beyond starting Python and MuJoCo;
 * ``peers.<name>.ratio`` (``--peers``, ``morphval.peers``): another tool's time
   on the cart-pole task over morphval's path of equal accuracy.
 """
 from __future__ import annotations
 
+import subprocess
+import sys
 import tempfile
 import time
 
@@ -49,6 +55,11 @@ DURATION = 20.0
 #: runs in a batch (a basin's batch: the law's per-tick cost is then shared by enough
 #: runs that the open-loop floor is within reach for every law)
 BATCH = 1000
+#: the startup figure's cross-check: the thesis's seven systems at this many random states
+#: per parameter set, run as a whole process
+STARTUP_SYSTEMS = ("ball_beam", "ball_arc", "cart_pole", "rotary_pendulum", "pendubot",
+                   "two_link", "cart_pole_fa")
+STARTUP_STATES = 1000
 
 
 def _timed(f) -> float:
@@ -163,10 +174,29 @@ def study_scaling() -> dict:
             "ratio": times[(1, 4)] / times[(2, 4)]}
 
 
+def _process(*args: str) -> None:
+    """Run ``python args`` to completion; a failure is the bench's error, not a timing."""
+    done = subprocess.run([sys.executable, *args], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"python {' '.join(args[:3])} ... exited {done.returncode}: "
+                           f"{done.stderr.strip()[-500:]}")
+
+
+def startup(states: int = STARTUP_STATES) -> dict:
+    """``morphval crosscheck`` of ``STARTUP_SYSTEMS`` as a whole process against a process
+    that only imports numpy and MuJoCo."""
+    t_floor, t_check = _best(
+        lambda: _process("-c", "import numpy, mujoco"),
+        lambda: _process("-m", "morphval.cli", "crosscheck", *STARTUP_SYSTEMS,
+                         "--states", str(states), "--json"))
+    return {"systems": len(STARTUP_SYSTEMS), "states": states, "seconds": t_check,
+            "floor_seconds": t_floor, "ratio": t_floor / t_check}
+
+
 def run(progress=print, peers: bool = False) -> dict:
     """Every timing, with a bar over the stages (``morphval.progress``)."""
     doc = {"closed_loop": {}, "analytic": {}}
-    with bars.bar(total=4 if peers else 3, desc="bench", unit="stage") as bar:
+    with bars.bar(total=5 if peers else 4, desc="bench", unit="stage") as bar:
         progress("timing closed loops against bare stepping ...")
         for key, value in closed_loop().items():
             if key.startswith("analytic_"):
@@ -179,6 +209,9 @@ def run(progress=print, peers: bool = False) -> dict:
         bar.update()
         progress("timing a study on one and two processes ...")
         doc["study"] = study_scaling()
+        bar.update()
+        progress(f"timing the cross-check of {len(STARTUP_SYSTEMS)} systems as a process ...")
+        doc["startup"] = startup()
         bar.update()
         if peers:
             from . import peers as peer_bench
@@ -207,6 +240,11 @@ def table(doc: dict) -> str:
     s = doc["study"]
     lines += ["", "study wall time [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in s["wall_seconds"].items()),
               f"study speed-up on two processes (4 points): {s['ratio']:.2f}"]
+    if "startup" in doc:
+        s = doc["startup"]
+        lines.append(f"crosscheck of {s['systems']} systems x {s['states']} states as a process: "
+                     f"{s['seconds']:.2f} s (python + numpy + mujoco alone: "
+                     f"{s['floor_seconds']:.2f} s)")
     if "peers" in doc:
         from . import peers as peer_bench
         lines += ["", peer_bench.table({**doc["peers_reference"], "peers": doc["peers"]})]

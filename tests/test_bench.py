@@ -61,3 +61,18 @@ def test_a_timed_run_that_stopped_early_gives_no_ratio():
     bench._complete("ok runs", ["ok", "ok"])
     with pytest.raises(bench.TruncatedRun, match="diverged"):
         bench._complete("a batch", np.array(["ok", "diverged"]))
+
+
+def test_startup_times_the_whole_crosscheck_against_bare_python(monkeypatch):
+    monkeypatch.setattr(bench, "REPEATS", 1)
+    doc = bench.startup(states=2)
+    assert doc["systems"] == 7 and doc["states"] == 2
+    assert 0 < doc["floor_seconds"] and 0 < doc["seconds"] and doc["ratio"] > 0
+    assert math.isclose(doc["ratio"], doc["floor_seconds"] / doc["seconds"])
+
+
+def test_startup_of_a_crosscheck_that_fails_is_an_error_not_a_time(monkeypatch):
+    monkeypatch.setattr(bench, "REPEATS", 1)
+    monkeypatch.setattr(bench, "STARTUP_SYSTEMS", ("no_such_system",))
+    with pytest.raises(RuntimeError, match="exited 2"):
+        bench.startup(states=2)
