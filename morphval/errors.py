@@ -66,7 +66,9 @@ def integer(name: str, value, *, lo: int | None = None, hi: int | None = None) -
         raise InputError(name, f"must be an integer, got {_show(value)}")
     n = int(value)
     if (lo is not None and n < lo) or (hi is not None and n > hi):
-        raise InputError(name, f"must be an integer in [{lo}, {hi}], got {n}")
+        bounds = (f"in [{lo}, {hi}]" if lo is not None and hi is not None
+                  else f">= {lo}" if lo is not None else f"<= {hi}")
+        raise InputError(name, f"must be an integer {bounds}, got {n}")
     return n
 
 

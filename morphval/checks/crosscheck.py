@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from . import morph
-from ..errors import InputError
+from ..errors import integer
 from ..sim.plant import MujocoPlant
 from ..systems import SYSTEMS, System, lookup, morphing
 
@@ -87,8 +87,7 @@ def check_system(name: str, *, states: int = 100, n_random: int = 3, seed: int =
     """MuJoCo against the analytic forms at ``parameter_sets``, ``states`` random states
     (and inputs) each, evaluated as stacked arrays."""
     cls = lookup(name)
-    if states < 1:
-        raise InputError("states", f"must be at least 1, got {states}")
+    states = integer("states", states, lo=1)
     rng = np.random.default_rng(seed)
     m_err = b_err = u_err = r_err = 0.0
     sets = parameter_sets(cls, n_random, rng)
