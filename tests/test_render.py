@@ -100,16 +100,7 @@ def test_every_form_and_the_contact_variant_render(gl, tmp_path):
 
 
 # ---- the morph side by side -----------------------------------------------
-#: known: at R = 100 l1 the rotary view of a described turntable (rotary_double_pendulum)
-#: frames the pendulum ~90 px left of the centre the target's panel uses, so the two red
-#: parts do not sit at one place (at 1000 l1 they do); strict, so that the fix shows
-OFF_CENTRE = pytest.mark.xfail(strict=True, reason="rotary framing of a described turntable "
-                               "is off-centre by ~90 px")
-
-
-@pytest.mark.parametrize("name,multiple", [
-    pytest.param(n, m, marks=OFF_CENTRE) if (n, m) == ("rotary_double_pendulum", 100) else (n, m)
-    for n in morphing() for m in (100, 1000)])
+@pytest.mark.parametrize("name,multiple", [(n, m) for n in morphing() for m in (100, 1000)])
 def test_side_by_side_every_pair(gl, tmp_path, name, multiple):
     W, H = VW, VH
     base = SYSTEMS[name]()

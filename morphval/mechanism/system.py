@@ -336,7 +336,10 @@ def _lever(mech: Mechanism, j, grown: str | None) -> bool:
 def _framing(mech: Mechanism, grown: str | None) -> Framing:
     """The camera follows the mass centres (``<body>_com``, ``mechanism.mjcf``) of the bodies
     the grown lever carries (of every body when nothing grows), as the thesis arms' framing
-    follows the bob; under a turntable the view turns with the arm."""
+    follows the bob, and keeps the fixed pivot in view where it is near; under a turntable
+    the view turns with the arm and looks along it, and the hub, the far end of the arm, is
+    not kept in view (the thesis rotary pendulum's framing: keeping it framed a 100 l1 arm's
+    pendulum ~90 px off the centre its target's panel puts the cart's)."""
     from .description import Turntable
 
     levers = [j.child for j in mech.joints if _lever(mech, j, grown)]
@@ -349,7 +352,7 @@ def _framing(mech: Mechanism, grown: str | None) -> Framing:
     rotary = any(isinstance(j, Turntable) for j in mech.joints)
     tip = (("body", names[0]),) if rotary else ()  # the arm's tip: the view turns with it
     return Framing(moving=tip + tuple(("geom", f"{n}_com") for n in names),
-                   anchors=((0.0, 0.0, 0.0),), rotary=rotary,
+                   anchors=() if rotary else ((0.0, 0.0, 0.0),), rotary=rotary,
                    front=tuple(f"{n}_com" for n in names))
 
 
