@@ -8,7 +8,10 @@ reference it names.
 * ``closed_loop.<system>.ratio``: for each system with a default law, steps
   per second of ``simulate`` with the law in the loop (``closed_loop_state``,
   20 s) over steps per second of a bare ``mj_step`` loop of the same model and
-  integrator (RK4, 1e-3 s) from the same state;
+  integrator (RK4, 1e-3 s) from the same state; ``stages_ratio``: that
+  ``simulate``'s time over the same run's with the law at every RK4 stage
+  (``simulate(..., stages=True)``, MuJoCo's control callback): what the
+  continuous law costs on MuJoCo;
 * ``batched.<system>.ratio``: the same law on a batch of ``BATCH`` runs stepped
   by ``mujoco.batch`` on two threads, the law evaluated once per tick for the
   batch (``sim.batch``), over ``mujoco.rollout`` of the same model, N and steps
@@ -109,15 +112,17 @@ def closed_loop(duration: float = DURATION) -> dict:
             for _ in range(steps):
                 mujoco.mj_step(model, data)
         runs = {}
-        t_loop, t_bare, t_ode, t_scipy = _best(
+        t_loop, t_bare, t_stages, t_ode, t_scipy = _best(
             lambda: runs.update(mujoco=simulate(system, controller=law, q0=q0,
                                                 duration=duration)), bare,
+            lambda: runs.update(stages=simulate(system, controller=law, q0=q0,
+                                                duration=duration, stages=True)),
             lambda: runs.update(analytic=simulate(system, engine="analytic", controller=law,
                                                   q0=q0, duration=duration)),
             lambda: _scipy_rollout(system, law, q0, duration))
         _complete(f"{name} closed loop", [r.status for r in runs.values()])
         out[name] = {"steps_per_second": steps / t_loop, "bare_steps_per_second": steps / t_bare,
-                     "ratio": t_bare / t_loop}
+                     "ratio": t_bare / t_loop, "stages_ratio": t_loop / t_stages}
         out[f"analytic_{name}"] = {"seconds_per_simulated_second": t_ode / duration,
                                    "mujoco_over_analytic": t_loop / t_ode,
                                    "ratio": t_scipy / t_ode}
@@ -223,10 +228,11 @@ def run(progress=print, peers: bool = False) -> dict:
 
 
 def table(doc: dict) -> str:
-    lines = [f"{'closed loop (one rollout)':<28}{'steps/s':>10}{'bare steps/s':>14}{'ratio':>8}"]
+    lines = [f"{'closed loop (one rollout)':<28}{'steps/s':>10}{'bare steps/s':>14}{'ratio':>8}"
+             f"{'held/stages':>13}"]
     for name, r in doc["closed_loop"].items():
         lines.append(f"{name:<28}{r['steps_per_second']:>10.0f}{r['bare_steps_per_second']:>14.0f}"
-                     f"{r['ratio']:>8.2f}")
+                     f"{r['ratio']:>8.2f}{r['stages_ratio']:>13.2f}")
     lines += ["", f"{'batched closed loop':<28}{'steps/s':>10}{'rollout /s':>14}{'ratio':>8}"]
     for name, r in doc["batched"].items():
         lines.append(f"{name + ', ' + str(r['nsim']) + ' runs':<28}"

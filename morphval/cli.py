@@ -167,8 +167,9 @@ def crosscheck_drake(args) -> int:
 
 
 def crosscheck_sampled(args, names) -> int:
-    """``crosscheck --sampled``: MuJoCo's held law against the held ODE, and the continuous
-    law against the held one, for each named system with a default law."""
+    """``crosscheck --sampled``: MuJoCo's held law against the held ODE, the continuous law
+    against the held one, and MuJoCo with the law at its RK4 stages against the continuous
+    one, for each named system with a default law."""
     from .checks import sampled
 
     doc = {"sampled_data": [], "tolerance": sampled.TOLERANCE}
@@ -263,7 +264,7 @@ def cmd_simulate(args) -> int:
                   if args.controller is not None else None)
     traj = simulate(system, form=args.form, engine=args.engine, variant=args.variant,
                     controller=controller, q0=q0, qd0=qd0, duration=args.duration,
-                    hold=args.hold)
+                    hold=args.hold, stages=args.stages)
     if args.out:
         traj.save(args.out)
     text = (f"{system.name} ({args.form}, {args.engine}, {args.variant}) "
@@ -483,6 +484,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="FILE", help="save the trajectory (.csv or .npz)")
     p.add_argument("--hold", type=float, metavar="DT",
                    help="analytic: evaluate the law every DT and hold it (MuJoCo's per-step hold)")
+    p.add_argument("--stages", action="store_true",
+                   help="mujoco: evaluate the law at every RK4 stage (mjcb_control), not once "
+                        "per step: RK4 of the continuous law")
     p.add_argument("--every", type=int, default=1, metavar="N",
                    help="--json: keep every Nth sample (and the last)")
     p.add_argument("--json", action="store_true")

@@ -18,6 +18,7 @@ def test_closed_loop_and_batch_figures_are_positive_ratios(monkeypatch):
     assert set(doc) >= laws
     for r in doc.values():
         assert math.isfinite(r["ratio"]) and r["ratio"] > 0
+    assert all(math.isfinite(doc[n]["stages_ratio"]) and doc[n]["stages_ratio"] > 0 for n in laws)
     assert all(doc[f"analytic_{n}"]["mujoco_over_analytic"] > 0 for n in ("cart_pole", "two_link"))
     b = bench.batched(nsim=4, duration=0.05)
     assert set(b) >= laws and all(r["nsim"] == 4 and r["ratio"] > 0 for r in b.values())

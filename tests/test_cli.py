@@ -50,6 +50,7 @@ def test_model_writes_a_loadable_file(capsys, tmp_path):
     (["model", "cart_pole", "--set", "l"], "NAME=VALUE"),
     (["model", "cart_pole", "--variant", "contact"], "variant of cart_pole"),
     (["crosscheck", "nope"], "unknown system 'nope'"),
+    (["simulate", "cart_pole", "--engine", "analytic", "--stages"], "MuJoCo engine"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
     code, out, err = run(capsys, *argv)
@@ -67,6 +68,17 @@ def test_simulate_json_contract_has_every_parameter(capsys):
             "status", "diverged_at", "cause"} <= set(doc)
     assert doc["params"] == {"m_a": 0.44, "m_p": 0.14, "R": 3.0, "l": 0.215, "g": 9.81}
     assert doc["q"][0] == [0.0, 0.2] and doc["qd"][0] == [0.5, 0.0]
+    assert doc["settings"]["law_at"] == "steps"
+
+
+def test_simulate_at_the_rk4_stages_says_so_and_is_not_the_held_run(capsys):
+    argv = ("simulate", "cart_pole", "--ic", "theta=0.3", "--controller",
+            "controlled_lagrangian", "--duration", "0.5", "--json")
+    _, held, _ = run(capsys, *argv)
+    code, out, _ = run(capsys, *argv, "--stages")
+    doc, held = json.loads(out), json.loads(held)
+    assert code == 0 and doc["status"] == "ok" and doc["settings"]["law_at"] == "stages"
+    assert doc["q"][-1] != held["q"][-1]
 
 
 def test_scenario_json_contract(capsys):

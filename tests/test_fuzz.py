@@ -128,6 +128,7 @@ SIM_OPTIONS = {
     "controller": st.one_of(st.integers(), st.text(max_size=3)),
     "state_limit": st.one_of(NOT_FINITE, st.just(0.0), st.just(-1.0), st.just(1e300)),
     "sample": st.one_of(BAD_NUMBERS, st.just(0.0), st.just(1e-300)),
+    "stages": st.one_of(st.integers(), st.text(max_size=3), st.none(), st.floats()),
 }
 
 
@@ -137,8 +138,10 @@ def test_simulate(name, option, data):
     system = S.get(name)
     value = data.draw(SIM_OPTIONS[option])
     if option == "plant" and value.name == name or (
-            value is None and option in ("q0", "qd0", "sample", "timestep")):
-        return  # the valid draws: the same system, or the defaults
+            value is None and option in ("q0", "qd0", "sample", "timestep")) or (
+            option in ("q0", "qd0") and isinstance(value, list)
+            and len(value) == len(system.coordinates) and all(abs(x) <= 1 for x in value)):
+        return  # the valid draws: the same system, the defaults, a state of the right size
     engine = "analytic" if option in ("rtol", "atol", "sample") else "mujoco"
     kwargs = {"engine": engine, "duration": 0.01, option: value}
     if option == "variant" and value in system.variants:

@@ -1,6 +1,7 @@
 """Sampled-data truth: MuJoCo holds the law over each step; the analytic engine, told to
 hold it too, is the same closed loop, and the continuous law differs from it to first
 order in the hold."""
+import mujoco
 import numpy as np
 import pytest
 
@@ -21,6 +22,68 @@ def test_mujoco_is_the_held_ode_and_the_hold_is_first_order():
     assert abs(doc["order"] - 1) <= 0.1  # a zero-order hold lags by dt/2: order 1 (1.002)
 
 
+def test_the_law_at_mujocos_rk4_stages_is_the_continuous_closed_loop():
+    """With the law evaluated at every RK4 stage (MuJoCo's control callback) MuJoCo is
+    RK4 of the continuous closed loop: measured 1.3e-10, 1.2e-11 and 7.5e-12 at 4, 2 and
+    1 ms against the held law's 5.5e-2, 2.7e-2 and 1.4e-2. The bars: within TOLERANCE at
+    1 ms, and a tenfold fall from 4 to 2 ms (order > 3; 11.5x measured, the 2 ms point
+    already near the ODE's own 1e-11)."""
+    doc = sampled.sampled_data("cart_pole", duration=3.0)
+    stages = [p["mujoco_stages_vs_continuous"] for p in doc["points"]]
+    held = [p["continuous_vs_held"] for p in doc["points"]]
+    assert stages[-1] <= sampled.TOLERANCE and stages[-1] < 1e-6 * held[-1]
+    assert stages[0] > 10 * stages[1]
+    assert not sampled.passed({**doc, "points": [{**p, "mujoco_stages_vs_continuous": 1e-3}
+                                                 for p in doc["points"]]})
+
+
+def test_a_law_that_fails_between_steps_fails_only_at_the_stages():
+    """Stage times are not step times: a law that raises (or gives NaN) only between
+    steps never fails under the hold, and diverges at the stages, naming the step; the
+    control callback is put back either way."""
+    system = S.get("cart_pole")
+
+    def raises(t, q, qd):
+        if abs(t * 1e3 - round(t * 1e3)) > 1e-6:
+            raise ZeroDivisionError("between steps")
+        return np.zeros(1)
+
+    def not_a_number(t, q, qd):
+        return np.array([np.nan if 0.0505 < t < 0.0506 else 0.0])
+    calls = []
+
+    def warns_then_raises(t, q, qd):  # MuJoCo warns (BADCTRL) at one stage, then it raises
+        if 0.0503 < t < 0.0506:
+            calls.append(t)
+            if len(calls) % 2 == 0:
+                raise ZeroDivisionError("after a warning")
+            return np.array([1e200])
+        return np.zeros(1)
+    for law, cause, at in [(raises, "RK4 stage of the step from t = 0", 0.0),
+                           (not_a_number, "BADCTRL", 0.05),
+                           (warns_then_raises, "after a warning (at an RK4 stage", 0.05)]:
+        assert simulate(system, controller=law, q0=[0, 0.1], duration=0.1).status == "ok"
+        run = simulate(system, controller=law, q0=[0, 0.1], duration=0.1, stages=True)
+        assert run.status == "diverged" and cause in run.cause
+        assert run.diverged_at == pytest.approx(at, abs=1e-12)
+        assert run.settings["law_at"] == "stages"
+        assert mujoco.get_mjcb_control() is None
+
+
+def test_the_stages_in_a_dimensionless_run_are_its_continuous_law():
+    """The callback reads and writes through the form's scaling: the dimensionless
+    cart-pole at its stages against the dimensionless ODE over 50 t/gamma, measured 4.4e-11."""
+    system = S.get("cart_pole")
+    law = controllers.make(None, system, "dimensionless")
+    q0, _ = system.scaling().state(np.array(system.closed_loop_state), np.zeros(2))
+    run = simulate(system, form="dimensionless", controller=law, q0=q0, duration=50.0,
+                   stages=True)
+    ode = simulate(system, form="dimensionless", engine="analytic", controller=law, q0=q0,
+                   duration=50.0, sample=run.t[1] - run.t[0])
+    assert run.status == ode.status == "ok"
+    assert sampled._difference(ode, run) <= sampled.TOLERANCE
+
+
 def test_the_check_can_fail():
     """The continuous law is not MuJoCo's: over 3 s it is 1e6 times further off."""
     system = S.get("cart_pole")
@@ -34,7 +97,10 @@ def test_the_check_can_fail():
 @pytest.mark.parametrize("kwargs,message", [
     (dict(engine="analytic", hold=0.0), "hold"), (dict(engine="analytic", hold=-1e-3), "hold"),
     (dict(engine="analytic", hold=float("nan")), "hold"), (dict(hold=1e-3), "analytic engine"),
-    (dict(engine="analytic", hold=1e-9, duration=1.0), "exceeds the limit")])
+    (dict(engine="analytic", hold=1e-9, duration=1.0), "exceeds the limit"),
+    (dict(stages="yes"), "True or False"), (dict(stages=1), "True or False"),
+    (dict(engine="analytic", stages=True), "MuJoCo engine"),
+    (dict(integrator="Euler", stages=True), "RK4")])
 def test_bad_holds_are_input_errors(kwargs, message):
     with pytest.raises(InputError, match=message):
         simulate(S.get("cart_pole"), **{"duration": 0.1, **kwargs})

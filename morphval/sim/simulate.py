@@ -112,7 +112,7 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
              sample: float | None = None, family: str | None = None,
              rtol: float = ODE_RTOL, atol: float = ODE_ATOL,
              state_limit: float = STATE_LIMIT, plant: System | None = None,
-             hold: float | None = None) -> Trajectory:
+             hold: float | None = None, stages: bool = False) -> Trajectory:
     """Roll ``system`` out for ``duration`` (in the form's time units) from (q0, qd0).
 
     ``controller(t, q, qd) -> u`` acts in the form's coordinates and units;
@@ -124,8 +124,12 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
     load): it is then integrated in dimensional form and mapped through the
     nominal scaling. ``hold`` (analytic engine only): the law is evaluated every
     ``hold`` (the form's time units) and its input held in between, the zero-order
-    hold MuJoCo applies per step (``None``: the law acts continuously). Every
-    argument is checked (``errors.InputError``).
+    hold MuJoCo applies per step (``None``: the law acts continuously). ``stages``
+    (MuJoCo with RK4 only): the law is evaluated at each of RK4's four stages through
+    MuJoCo's control callback (``mjcb_control``) rather than once per step and held,
+    so that the closed loop is RK4 of the continuous law; the callback is process-wide,
+    so nothing may step MuJoCo in another thread meanwhile. Every argument is checked
+    (``errors.InputError``).
     """
     if not isinstance(system, System):
         raise E.InputError("system", f"must be a System, got {type(system).__name__}")
@@ -144,7 +148,12 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
     qd0 = (np.zeros(len(coords)) if qd0 is None
            else E.vector("qd0", qd0, len(coords), limit=state_limit))
     duration = E.real("duration", duration, lo=MIN_DURATION)
+    if not isinstance(stages, (bool, np.bool_)):
+        raise E.InputError("stages", f"must be True or False, got {stages!r}")
     if engine == "analytic":
+        if stages:
+            raise E.InputError("stages", "is for the MuJoCo engine: the analytic engine's "
+                               "law acts continuously unless it holds (hold)")
         if variant != "joint":
             raise E.InputError("variant", "the analytic engine has only the joint variant")
         rtol = E.real("rtol", rtol, lo=1e-14, hi=1e-2)
@@ -163,10 +172,13 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
             raise E.InputError("hold", "MuJoCo holds the input over each step already; "
                                "hold is for the analytic engine")
         E.choice("integrator", integrator, INTEGRATORS)
+        if stages and integrator != "RK4":
+            raise E.InputError("stages", f"needs the RK4 integrator (its stages are what the "
+                               f"law is evaluated at), got {integrator}")
         if timestep is not None:
             timestep = E.real("timestep", timestep, lo=1e-7, hi=0.1)
         run = _run_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
-                          integrator, family, state_limit, plant)
+                          integrator, family, state_limit, plant, stages)
         settings = run.pop("settings")
     return Trajectory(system, form, engine, variant,
                       getattr(controller, "name", None) if controller else None,
@@ -446,10 +458,11 @@ def _mujoco_warnings_as_results():
 
 
 def _run_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
-                integrator, family, limit, plant):
+                integrator, family, limit, plant, stages=False):
     # built first: the first PyMJCF use imports dm_control, which installs its own handler
     stepper = _Stepper(system, form, variant, controller, timestep, integrator, family, plant)
-    with _mujoco_warnings_as_results():
+    with _mujoco_warnings_as_results(), (stepper.at_stages() if stages else
+                                         contextlib.nullcontext()):
         return stepper.run(q0, qd0, duration, limit)
 
 
@@ -487,6 +500,28 @@ class _Stepper(_MujocoRun):
         self.law = _fast_law(controller, self.m)
         self.warnings = self.data.warning.number      # a live view (read once per chunk)
         self.per_state = self.monitors.per_state()
+        self.stages = False
+
+    @contextlib.contextmanager
+    def at_stages(self):
+        """The law evaluated at every RK4 stage: MuJoCo's control callback, which each of
+        ``mj_step``'s four evaluations of the dynamics calls at its stage's time and state,
+        writes the law's input (the step's first stage gives the input the sample records;
+        a law that raises at a later stage raises out of ``mj_step``)."""
+        read, law, write = self._reader(), self.law, self._writer()
+        clock = 1.0 / (1.0 if self.scaling is None else self.scaling.gamma)
+
+        def control(model, data):
+            q, qd = read()
+            write(law(data.time * clock, q, qd))
+        previous = mujoco.get_mjcb_control()
+        mujoco.set_mjcb_control(control)
+        self.stages = True
+        try:
+            yield
+        finally:
+            mujoco.set_mjcb_control(previous)
+            self.stages = False
 
     def _reader(self):
         """() -> (q, q') of the form as lists of floats."""
@@ -557,7 +592,8 @@ class _Stepper(_MujocoRun):
             if failure.monitor is not None:
                 self.monitors.first[failure.monitor] = at
         settings = {"integrator": self.integrator, "timestep": float(model.opt.timestep),
-                    "variant": self.variant, "model": self.plant_system.name}
+                    "variant": self.variant, "model": self.plant_system.name,
+                    "law_at": "stages" if self.stages else "steps"}
         return dict(t=rows[:, 0], q=rows[:, 1:1 + n], qd=rows[:, 1 + n:1 + 2 * n],
                     u=rows[:, 1 + 2 * n:], status=status, diverged_at=at, cause=cause,
                     monitors=self.monitors.first, settings=settings)
@@ -591,7 +627,12 @@ class _Stepper(_MujocoRun):
                     break
             if k == steps:
                 break
-            mujoco.mj_step(model, data)
+            try:
+                mujoco.mj_step(model, data)
+            except LAW_ERRORS as exc:  # the law at a later RK4 stage (``at_stages``)
+                failures.append(_Failure(k, "law", "diverged", f"{str(exc) or type(exc).__name__}"
+                                         f" (at an RK4 stage of the step from t = {t:.6g})"))
+                break
         rows = np.array(rows)
         failures += self._checks(k0, rows, limit, start)
         failure = min(failures, key=_Failure.key, default=None)
@@ -625,7 +666,7 @@ class _Stepper(_MujocoRun):
                                   f"controller gave a non-finite or misshapen input {u[i]} at "
                                   f"t = {rows[i, 0]:.6g}"))
         if self.warnings.any():
-            found.append(self._replay(k0, rows, start))
+            found += self._replay(k0, rows, start)
         if self.per_state:  # up to the first failure so far (at one sample they rank after it)
             first = min((f.index for f in found), default=k0 + len(rows)) - k0
             found += self._state_monitors(k0, rows[:first + 1])
@@ -645,25 +686,29 @@ class _Stepper(_MujocoRun):
                 return [_Failure(k0 + i, stop.monitor, stop.status, stop.cause, stop.monitor)]
         return []
 
-    def _replay(self, k0, rows, start):
+    def _replay(self, k0, rows, start) -> list:
         """MuJoCo warned during the chunk: step it again from its start with the same
-        inputs (bit-identical) and find the step that warned."""
+        inputs (bit-identical) and find the step that warned (none, where the warning
+        came from the step the law failed in at an RK4 stage: that failure is the run's)."""
         model, data = self.model, self.data
         mujoco.mj_setState(model, data, start, STATE)
         self.warnings[:] = 0
         write, n = self._writer(), self.n
         for i in range(len(rows)):
             write(rows[i, 1 + 2 * n:])
-            mujoco.mj_step(model, data)
+            try:
+                mujoco.mj_step(model, data)
+            except LAW_ERRORS:
+                return []
             if self.warnings.any():
                 t = data.time / (1.0 if self.scaling is None else self.scaling.gamma)
                 bad = [w for w in BAD_WARNINGS if self.warnings[w]]
                 if bad:  # the step from sample i diverged: it is the last sample kept
-                    return _Failure(k0 + i + 1, "bad_warning", "diverged",
-                                    f"MuJoCo warning {bad[0].name} at t = {rows[i, 0]:.6g}",
-                                    at=rows[i, 0])
-                return _Failure(k0 + i + 1, "mujoco_warnings", "invalid", self._warned(t),
-                                "mujoco_warnings", at=t)
+                    return [_Failure(k0 + i + 1, "bad_warning", "diverged",
+                                     f"MuJoCo warning {bad[0].name} at t = {rows[i, 0]:.6g}",
+                                     at=rows[i, 0])]
+                return [_Failure(k0 + i + 1, "mujoco_warnings", "invalid", self._warned(t),
+                                 "mujoco_warnings", at=t)]
         raise AssertionError("MuJoCo's replay of a chunk did not warn again")
 
     def _warned(self, t: float) -> str:
