@@ -220,16 +220,38 @@ def _write_report(out: str, states: int, log) -> bool:
     with open(os.path.join(out, "errata.json"), "w") as f:
         json.dump({"errata": errata}, f, indent=1)
     plot_convergence(doc["morphs"], os.path.join(out, "morph_convergence.png"))
+    log("the closed loops as sampled-data systems: MuJoCo against the ODE, held and at its "
+        "RK4 stages ...")
+    sampled_lines, sampled_ok = sampled_markdown(out)
     passed = (doc["passed"] and errata_ok and all(v["passed"] for v in verdicts)
-              and all(s["order_passed"] for s in studies))
+              and all(s["order_passed"] for s in studies) and sampled_ok)
     log("LQR morphing and the sufficient conditions for energy-based laws ...")
-    beyond = lqr_markdown(out) + sufficient_markdown(out)
+    beyond = sampled_lines + lqr_markdown(out) + sufficient_markdown(out)
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write(_markdown(table, errata, s_table, l_table, passed, time.time() - t0)
                 + _study_markdown(st_table, studies, track, figure_paths)
                 + "\n" + "\n".join(beyond) + "\n")
     log(f"report written to {os.path.join(out, 'report.md')} ({time.time() - t0:.0f} s)")
     return passed
+
+
+def sampled_markdown(out: str) -> tuple[list[str], bool]:
+    """The "Sampled-data truth" section: ``crosscheck --sampled`` for every system with a
+    default law (``checks.sampled``), its JSON written into ``out``; (its markdown lines,
+    whether it passed)."""
+    from .checks import sampled
+    from .systems import SYSTEMS
+
+    doc = {"sampled_data": [sampled.sampled_data(name) for name, cls in SYSTEMS.items()
+                            if cls.default_controller is not None],
+           "tolerance": sampled.TOLERANCE}
+    doc["passed"] = all(sampled.passed(d) for d in doc["sampled_data"])
+    with open(os.path.join(out, "sampled.json"), "w") as f:
+        json.dump(jsonable(doc), f, indent=1)
+    text = sampled.table(doc)
+    print("\n" + text, flush=True)
+    return ["## Sampled-data truth: MuJoCo's closed loop against the ODE", "",
+            "```", text, "```", ""], doc["passed"]
 
 
 def lqr_markdown(out: str) -> list[str]:

@@ -132,3 +132,27 @@ def test_mujoco_is_the_held_ode_over_a_scenarios_full_duration(name):
                     duration=s.duration, sample=dt, hold=dt)
     assert mj.status == held.status == "ok"
     assert _difference(mj, held) <= sampled.TOLERANCE
+
+
+def test_the_reports_section_fails_with_any_law_that_fails(monkeypatch, tmp_path):
+    """The main job's sampled-data section: one JSON document for every law, and a law
+    whose run diverged fails the section (so the report says checks failed)."""
+    import json
+
+    from morphval import report
+
+    good = {"system": "x", "law": "l", "duration": 1.0, "status": "ok", "order": 1.0,
+            "mujoco_vs_held": 1e-12,
+            "points": [{"hold": 1e-3, "status": "ok", "continuous_vs_held": 1e-2,
+                        "mujoco_stages_vs_continuous": 1e-11}]}
+    seen = []
+    monkeypatch.setattr(sampled, "sampled_data",
+                        lambda name: seen.append(name) or {**good, "system": name})
+    lines, ok = report.sampled_markdown(str(tmp_path))
+    assert ok and seen == ["cart_pole", "rotary_pendulum", "pendubot", "two_link"]
+    doc = json.loads((tmp_path / "sampled.json").read_text())
+    assert [d["system"] for d in doc["sampled_data"]] == seen and doc["passed"]
+    monkeypatch.setattr(sampled, "sampled_data", lambda name: {
+        **good, "system": name, "status": "diverged" if name == "pendubot" else "ok"})
+    lines, ok = report.sampled_markdown(str(tmp_path))
+    assert not ok and "FAILED" in "\n".join(lines)
