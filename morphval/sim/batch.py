@@ -171,9 +171,10 @@ class _Ticks:
 
     def check_state(self, q, qd, t):
         size = np.einsum("ij,ij->i", q, q) + np.einsum("ij,ij->i", qd, qd)
-        self.fail(~np.isfinite(size), t, "diverged", "non-finite state")
-        self.fail(~(size <= self.limit ** 2), t, "diverged", f"state beyond {self.limit:g} "
-                                                             "(unbounded)")
+        beyond = ~(size <= self.limit ** 2)   # NaN fails the comparison too
+        if beyond.any():
+            self.fail(~np.isfinite(size), t, "diverged", "non-finite state")
+            self.fail(beyond, t, "diverged", f"state beyond {self.limit:g} (unbounded)")
         if self.law is None or not hasattr(self.law, "denominators"):
             return
         signs = {k: np.copysign(1.0, v) for k, v in self.law.denominators(q.T, qd.T).items()}
@@ -197,6 +198,8 @@ class _Ticks:
         """MuJoCo's warnings of the step from t to t_next: a bad one diverges a run at t
         (the state it stepped from is its last), any other invalidates it at t_next."""
         counts = self.batch.warning[:, :, 1]
+        if not counts.any():
+            return
         for w in BAD_WARNINGS:
             self.fail(counts[:, int(w)] > 0, t, "diverged", f"MuJoCo warning {w.name}")
         for i in np.flatnonzero(counts.any(axis=1) & self.active):
