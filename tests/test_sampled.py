@@ -156,3 +156,18 @@ def test_the_reports_section_fails_with_any_law_that_fails(monkeypatch, tmp_path
         **good, "system": name, "status": "diverged" if name == "pendubot" else "ok"})
     lines, ok = report.sampled_markdown(str(tmp_path))
     assert not ok and "FAILED" in "\n".join(lines)
+
+
+def test_a_run_with_no_sample_is_no_difference_and_passes_no_bar():
+    from types import SimpleNamespace
+
+    grid = SimpleNamespace(t=np.arange(5) * 1e-3, q=np.zeros((5, 2)))
+    empty = SimpleNamespace(t=np.empty(0), q=np.empty((0, 2)))
+    assert np.isnan(sampled._difference(grid, empty))
+    assert np.isnan(sampled._difference(empty, grid))
+    late = SimpleNamespace(t=np.array([1.0]), q=np.zeros((1, 2)))  # beyond the grid's end
+    assert np.isnan(sampled._difference(grid, late))
+    point = {"hold": 1e-3, "mujoco_stages_vs_continuous": 1e-12}
+    assert not sampled.passed({"status": "ok", "mujoco_vs_held": np.nan, "points": [point]})
+    assert not sampled.passed({"status": "ok", "mujoco_vs_held": 1e-12,
+                               "points": [{**point, "mujoco_stages_vs_continuous": np.nan}]})

@@ -72,10 +72,13 @@ def sampled_data(name: str, *, duration: float = 10.0, holds=HOLDS) -> dict:
 
 def _difference(a, b) -> float:
     """max |q_a - q_b| at ``b``'s samples, which lie on ``a``'s grid (both from t = 0; a run
-    that stopped early is compared as far as both go)."""
-    i = np.rint(b.t / (a.t[1] - a.t[0])).astype(int) if len(a.t) > 1 else np.zeros(1, int)
+    that stopped early is compared as far as both go; NaN, which no bar passes, where the
+    two share no sample)."""
+    if len(a.t) < 2 or len(b.t) == 0:
+        return float("nan")
+    i = np.rint(b.t / (a.t[1] - a.t[0])).astype(int)
     keep = i < len(a.t)
-    return float(np.max(np.abs(a.q[i[keep]] - b.q[:len(i)][keep])))
+    return float(np.max(np.abs(a.q[i[keep]] - b.q[keep]))) if keep.any() else float("nan")
 
 
 def passed(d: dict) -> bool:
