@@ -47,7 +47,7 @@ from . import progress as bars
 from .sim import batch
 from .sim.simulate import simulate
 from .studies import study
-from .systems import SYSTEMS, get
+from .systems import SYSTEMS
 from .systems import mjcf_util as mu
 
 #: each timing is the best of this many, the two compared taken in turn

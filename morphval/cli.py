@@ -172,12 +172,7 @@ def crosscheck_sampled(args, names) -> int:
     one, for each named system with a default law."""
     from .checks import sampled
 
-    doc = {"sampled_data": [], "tolerance": sampled.TOLERANCE}
-    for name in names:
-        if S.lookup(name).default_controller is not None:
-            doc["sampled_data"].append(sampled.sampled_data(name))
-            progress(f"  {name}: sampled-data runs done")
-    doc["passed"] = all(sampled.passed(d) for d in doc["sampled_data"])
+    doc = sampled.run(names, progress=lambda name: progress(f"  {name}: sampled-data runs done"))
     emit(doc, args.json, sampled.table(doc))
     return EXIT_OK if doc["passed"] else EXIT_FAILED
 

@@ -242,10 +242,7 @@ def sampled_markdown(out: str) -> tuple[list[str], bool]:
     from .checks import sampled
     from .systems import SYSTEMS
 
-    doc = {"sampled_data": [sampled.sampled_data(name) for name, cls in SYSTEMS.items()
-                            if cls.default_controller is not None],
-           "tolerance": sampled.TOLERANCE}
-    doc["passed"] = all(sampled.passed(d) for d in doc["sampled_data"])
+    doc = sampled.run(list(SYSTEMS))
     with open(os.path.join(out, "sampled.json"), "w") as f:
         json.dump(jsonable(doc), f, indent=1)
     text = sampled.table(doc)

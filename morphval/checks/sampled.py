@@ -81,6 +81,19 @@ def _difference(a, b) -> float:
     return float(np.max(np.abs(a.q[i[keep]] - b.q[keep]))) if keep.any() else float("nan")
 
 
+def run(names, progress=None) -> dict:
+    """``crosscheck --sampled``'s document: ``sampled_data`` of each of ``names`` that has a
+    default law, the tolerance and whether every one passed."""
+    doc = {"sampled_data": [], "tolerance": TOLERANCE}
+    for name in names:
+        if lookup(name).default_controller is not None:
+            doc["sampled_data"].append(sampled_data(name))
+            if progress:
+                progress(name)
+    doc["passed"] = all(passed(d) for d in doc["sampled_data"])
+    return doc
+
+
 def passed(d: dict) -> bool:
     """Every run ok, MuJoCo within TOLERANCE of the held ODE and, with the law at its RK4
     stages and MuJoCo's step (the finest hold), of the continuous one."""

@@ -35,7 +35,7 @@ import numpy as np
 from ..errors import InputError
 from ..systems.base import Framing, GrowthFamily, Params, System, param, sympy_backend
 from . import mjcf as mjcf_mod
-from .description import Hinge, Link, Mechanism, Slide
+from .description import Link, Mechanism, Slide
 
 #: the name of a target's cart-mass parameter (one per morphed hinge)
 CART_MASS = "m_c"

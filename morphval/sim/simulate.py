@@ -37,7 +37,7 @@ import mujoco
 import numpy as np
 from scipy.integrate import DOP853
 
-from controllers.base import Controller, ControllerSingularity
+from controllers.base import Controller
 
 from .. import errors as E
 from .. import progress
