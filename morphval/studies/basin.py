@@ -97,6 +97,7 @@ from ..sim import batch
 from ..sim.simulate import STATE_LIMIT
 from ..systems import SYSTEMS, lookup, morphing
 from . import pair
+from .study import _check_values
 from .. import distributed
 
 #: one character per initial state in a basin's map (a JSON string per grid row)
@@ -292,23 +293,6 @@ def fitted_order(points) -> float | None:
 
 
 # ---- arguments --------------------------------------------------------------
-def _values(values, base, family: str) -> list[float]:
-    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
-        raise InputError("values", f"must be a list of growth values, got {values!r}")
-    xs = [real(f"values[{i}]", v, lo=0.0, lo_open=True) for i, v in enumerate(values)]
-    if not xs:
-        raise InputError("values", "must hold at least one growth value, got none")
-    if len(set(xs)) != len(xs):
-        raise InputError("values", f"must be distinct, got {xs}")
-    for i, x in enumerate(xs):
-        try:
-            base.grow(x, family)
-        except ValueError as exc:
-            raise InputError(f"values[{i}]", f"{base.growth_parameter} = {x:g} cannot be "
-                                             f"grown to: {exc}") from None
-    return sorted(xs)
-
-
 def defaults(system: str) -> Defaults:
     """The measured defaults of ``system``; a system without (one of your own): +-5
     reference lengths and +-1.5 rad, its study horizon, its models' timestep, 10^0.5 to
@@ -385,8 +369,9 @@ def basin(system: str, *, values=None, grid: int | None = None, controller: str 
     A tqdm bar counts the basins. Bad input: ``errors.InputError``, before any work."""
     spec, base = _spec(system, family, controller, grid, horizon, timestep, ranges, mirror)
     d = defaults(system)
-    values = _values(list(base.reference() * np.logspace(*d.decades, DEFAULT_VALUES))
-                     if values is None else values, base, spec.family)
+    if values is None:
+        values = list(base.reference() * np.logspace(*d.decades, DEFAULT_VALUES))
+    values = _check_values("values", values, base, spec.family, least=1)
     if out is not None:
         out = output_dir("out", out)
     if progress is not None and not callable(progress):

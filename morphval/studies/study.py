@@ -424,13 +424,16 @@ def _compute(args):
 
 
 # ---- arguments --------------------------------------------------------------
-def _check_values(name: str, values, base, family: str) -> list[float]:
+def _check_values(name: str, values, base, family: str, least: int = 2) -> list[float]:
+    """``values``, at least ``least`` distinct positive growth values ``base`` grows to
+    under ``family``, sorted."""
     if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
         raise InputError(name, f"must be a list of growth values, got {values!r}")
     values = list(values)
     xs = [real(f"{name}[{i}]", v, lo=0.0, lo_open=True) for i, v in enumerate(values)]
-    if len(xs) < 2:
-        raise InputError(name, f"must hold at least two growth values, got {len(xs)}")
+    if len(xs) < least:
+        raise InputError(name, f"must hold at least {least} growth value"
+                               f"{'s' if least > 1 else ''}, got {len(xs)}")
     seen = {}
     for i, x in enumerate(xs):
         if x in seen:
