@@ -111,3 +111,17 @@ def test_reduction_rejects_an_untied_extra_joint():
     root.find("body", "pole").add("joint", name="extra", type="hinge", axis=(1, 0, 0))
     with pytest.raises(ValueError, match="not tied"):
         reduction(mu.compile_model(root), 2)
+
+
+def test_a_nan_error_is_the_worst_and_fails_the_crosscheck(monkeypatch):
+    """Python's max(0.0, nan) is 0.0: an error that came out NaN (a model gone bad) would
+    vanish from the worst-case and the check pass. ``worst`` keeps it, and check_system
+    fails on it."""
+    assert np.isnan(cc.worst(0.0, np.array([1e-12, np.nan])))
+    assert np.isnan(cc.worst(np.nan, 1e-12)) and cc.worst(1e-12, 3e-12) == 3e-12
+    stacked = MujocoPlant.stacked
+    monkeypatch.setattr(MujocoPlant, "stacked", lambda self, q, qd: tuple(
+        np.where(np.arange(len(q)).reshape(-1, *[1] * (x.ndim - 1)) == 3, np.nan, x)
+        for x in stacked(self, q, qd)))
+    r = cc.check_system("cart_pole", states=10)
+    assert np.isnan(r.mass_matrix_rel_err) and not r.passed

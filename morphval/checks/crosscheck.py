@@ -45,6 +45,13 @@ class SystemResult:
         return asdict(self)
 
 
+def worst(*errors) -> float:
+    """The largest of ``errors`` (floats or arrays), NaN if any is NaN: Python's ``max``
+    drops a NaN that is not first (max(0.0, nan) is 0.0), and an error that is NaN must
+    fail every bar, not vanish."""
+    return float(np.max(np.concatenate([np.ravel(e) for e in errors])))
+
+
 def parameter_sets(cls: type[System], n_random: int, rng: np.random.Generator) -> list[System]:
     systems = [cls()] + [cls(cls.Params.sample(rng)) for _ in range(n_random)]
     return systems + [cls(p) for p in cls().extra_parameter_sets()]
@@ -80,7 +87,7 @@ def rescale_error(system: System, q, qd, u, full=None, dimensionless=None) -> fl
     a_full = sc.acceleration(full.accelerations(q, qd, u))
     qn, qnd = sc.state(q, qd)
     a_dimless = dimensionless.accelerations(qn, qnd, sc.input(u))
-    return float((np.abs(a_dimless - a_full).max(axis=-1) / np.abs(a_full).max(axis=-1)).max())
+    return worst(np.abs(a_dimless - a_full).max(axis=-1) / np.abs(a_full).max(axis=-1))
 
 
 def check_system(name: str, *, states: int = 100, n_random: int = 3, seed: int = 0) -> SystemResult:
@@ -94,15 +101,15 @@ def check_system(name: str, *, states: int = 100, n_random: int = 3, seed: int =
     for system in sets:
         plant = MujocoPlant(system)
         full = system.equations("full")
-        u_err = max(u_err, float(np.max(np.abs(plant.input_matrix() - full.input_matrix()))))
+        u_err = worst(u_err, np.abs(plant.input_matrix() - full.input_matrix()))
         q, qd, u = system.random_states(rng, states, len(system.inputs))
         eom = full.stacked()
         m, b = relative_errors(*plant.stacked(q, qd), eom.mass_matrix(q),
                                eom.coriolis_forces(q, qd), eom.gravity(q))
-        m_err, b_err = max(m_err, float(m.max())), max(b_err, float(b.max()))
+        m_err, b_err = worst(m_err, m), worst(b_err, b)
         if system.dimensionless_applies():
-            r_err = max(r_err, rescale_error(system, q, qd, u, eom,
-                                             system.equations("dimensionless").stacked()))
+            r_err = worst(r_err, rescale_error(system, q, qd, u, eom,
+                                               system.equations("dimensionless").stacked()))
     passed = (m_err <= MUJOCO_TOLERANCE and b_err <= MUJOCO_TOLERANCE
               and u_err <= MUJOCO_TOLERANCE and r_err <= RESCALE_TOLERANCE)
     return SystemResult(name, "joint", len(sets), states * len(sets), m_err, b_err, u_err, r_err, passed)

@@ -310,13 +310,13 @@ def _parameter_set(system, states: int, rng, worst: dict) -> DrakePlant:
     B = dk.input_matrix()
     for key, ref in (("input_map_err", mj.input_matrix()),
                      ("analytic_input_map_err", system.equations().input_matrix())):
-        worst[key] = max(worst[key], float(np.abs(B - ref).max()))
+        worst[key] = crosscheck.worst(worst[key], np.abs(B - ref))
     eom = system.equations("full")
     for _ in range(states):
         q, qd = system.random_state(rng)
         u = rng.uniform(-1, 1, len(system.inputs))
         for key, value in _state_errors(system, mj, dk, eom, q, qd, u).items():
-            worst[key] = max(worst[key], value)
+            worst[key] = crosscheck.worst(worst[key], value)
     return dk
 
 

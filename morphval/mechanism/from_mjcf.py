@@ -155,7 +155,7 @@ def crosscheck_file(path, *, states: int = 100, seed: int = 0) -> dict:
     ``input_map_err`` (largest |MuJoCo's B - B|), ``regenerated_rel_err`` (the
     regenerated model's M, bias and B against the file's, relative as those),
     ``tolerance`` (``crosscheck.MUJOCO_TOLERANCE``), ``states``, ``passed``."""
-    from ..checks.crosscheck import MUJOCO_TOLERANCE, mass_and_bias_errors
+    from ..checks.crosscheck import MUJOCO_TOLERANCE, mass_and_bias_errors, worst
     from ..sim.plant import MujocoPlant
     from .system import DescribedSystem
 
@@ -170,12 +170,12 @@ def crosscheck_file(path, *, states: int = 100, seed: int = 0) -> dict:
     for _ in range(states):
         q, qd = system.random_state(rng)
         m, b = mass_and_bias_errors(system, file, q, qd, eom)
-        m_err, b_err = max(m_err, m), max(b_err, b)
-        r_err = max(r_err, _model_difference(file, rebuilt, eom, q, qd))
+        m_err, b_err = worst(m_err, m), worst(b_err, b)
+        r_err = worst(r_err, _model_difference(file, rebuilt, eom, q, qd))
     B = file.input_matrix()
     u_err = float(np.max(np.abs(B - eom.input_matrix()), initial=0.0))
-    r_err = max(r_err, float(np.max(np.abs(rebuilt.input_matrix() - B), initial=0.0)
-                             / np.max(np.abs(B), initial=1.0)))
+    r_err = worst(r_err, np.max(np.abs(rebuilt.input_matrix() - B), initial=0.0)
+                  / np.max(np.abs(B), initial=1.0))
     mech = cls.mechanism
     return jsonable({
         "file": path, "system": cls.name, "coordinates": list(cls.coordinates),
@@ -184,7 +184,7 @@ def crosscheck_file(path, *, states: int = 100, seed: int = 0) -> dict:
                        for p in mech.parameters],
         "mass_matrix_rel_err": m_err, "bias_rel_err": b_err, "input_map_err": u_err,
         "regenerated_rel_err": r_err, "tolerance": MUJOCO_TOLERANCE, "states": states,
-        "passed": max(m_err, b_err, u_err, r_err) <= MUJOCO_TOLERANCE})
+        "passed": worst(m_err, b_err, u_err, r_err) <= MUJOCO_TOLERANCE})
 
 
 # ---- the file ---------------------------------------------------------------
