@@ -43,6 +43,7 @@ import numpy as np
 
 import controllers
 
+from . import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
 from . import progress as bars
 from .sim import batch
 from .sim.simulate import simulate

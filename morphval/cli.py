@@ -17,6 +17,7 @@ import sys
 import warnings
 
 from . import errors as E
+from . import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
 from . import progress as P
 from . import systems as S
 

@@ -33,6 +33,7 @@ import asyncio
 import contextlib
 from concurrent.futures import ThreadPoolExecutor
 
+from . import systems
 from .errors import InputError
 
 #: a scheduler's address meaning "a LocalCluster on this machine's cores"
@@ -105,6 +106,14 @@ def _client(scheduler: str):
             yield client
 
 
+def _run_providing(provided: list[str], function, job):
+    """``function(job)`` on a worker that knows the systems provided here
+    (``systems.provide``): unpickling a job imports only the modules it names."""
+    for package in provided:
+        systems.provide(package)
+    return function(job)
+
+
 def map_jobs(function, jobs, scheduler: str, on_done) -> None:
     """Run ``function(job)`` for each of ``jobs`` on the Dask cluster at ``scheduler``
     (an address or ``"local"``) and call ``on_done(job, result)`` here as each finishes
@@ -113,7 +122,9 @@ def map_jobs(function, jobs, scheduler: str, on_done) -> None:
     if not jobs:
         return
     with _client(scheduler) as client:
-        futures = {client.submit(function, job, pure=False): job for job in jobs}
+        provided = list(systems.PROVIDED)
+        futures = {client.submit(_run_providing, provided, function, job, pure=False): job
+                   for job in jobs}
         for future in _dask().as_completed(futures, loop=client.loop):
             job = futures.pop(future)
             result = future.result()

@@ -52,6 +52,7 @@ from dm_control.suite import base
 from dm_control.utils import rewards
 from dm_env import specs
 
+from . import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
 from .errors import InputError, choice, real
 from .sim.plant import reduction
 from .systems import System, get

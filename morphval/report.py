@@ -16,6 +16,7 @@ import logging
 import os
 import time
 
+from . import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
 from . import progress
 from .errors import jsonable
 from .checks import crosscheck

@@ -5,6 +5,7 @@ Run after changing a generator: python scripts/make_models.py
 """
 import pathlib
 
+from morphval import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
 from morphval.systems import default_models
 
 out = pathlib.Path(__file__).resolve().parent.parent / "models"

@@ -6,6 +6,7 @@ after an interruption and finished points are kept.
 import os
 import sys
 
+from morphval import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
 from morphval.studies import study
 from morphval.systems import SYSTEMS, morphing
 

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from morphval import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
 from morphval import systems as S
 
 SYSTEM_NAMES = list(S.SYSTEMS)

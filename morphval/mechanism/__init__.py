@@ -8,12 +8,15 @@ point masses, hinges, slides, rolling balls and turntables, actuators);
 Buckingham groups; ``limit``: the morph as a length grows) that ``checks.crosscheck``
 can hold against MuJoCo; ``from_mjcf`` reads an existing MJCF into a description;
 ``summary`` is ``morphval derive``; ``examples`` describes the thesis's seven
-systems and four more.
+systems and four more; ``described`` holds the systems beyond the thesis built from
+them, which join ``systems.SYSTEMS`` (on first need) when this package is imported.
 """
-from .. import systems as _systems  # noqa: F401 - first: the package's described systems need this one
+from ..systems import provide
 from .description import (DIRECTIONS, WORLD, Actuator, Hinge, Link, Mechanism, Parameter,
                           PointMass, Roll, Slide, Turntable)
 from .system import DescribedSystem, as_system, described, growth
+
+provide(f"{__name__}.described")
 
 __all__ = ["DIRECTIONS", "WORLD", "Actuator", "DescribedSystem", "Hinge", "Link", "Mechanism",
            "Parameter", "PointMass", "Roll", "Slide", "Turntable", "as_system", "described",

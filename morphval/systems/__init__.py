@@ -3,9 +3,11 @@
 A system is a ``System`` subclass with a ``name``. The thesis's seven live one
 per module in this package and are found by looking through its modules, the
 way dm_control's suite finds its domains: adding a module adds a system, with
-no table to edit. A user's own file joins them through ``load_file`` (the
-command line's ``--system-file``), after which every command and function
-that takes a system name knows its systems too.
+no table to edit. Systems defined in a layer above this one join through
+``provide`` (``morphval.mechanism`` provides its described systems when it is
+imported; this package never imports a layer above it), and a user's own file
+through ``load_file`` (the command line's ``--system-file``), after which every
+command and function that takes a system name knows its systems too.
 """
 from __future__ import annotations
 
@@ -21,15 +23,14 @@ from .base import FORMS, Framing, GrowthFamily, ParameterError, System
 from ..errors import InputError
 
 class _Registry(dict):
-    """name -> System subclass. The described systems (``systems.described``) join on
+    """name -> System subclass. The systems of the packages given to ``provide`` join on
     first need: when a name is not found among the rest, or all are asked for."""
 
-    _complete = False
+    _pending: list[str] = []
 
     def _complete_it(self):
-        if not self._complete:
-            type(self)._complete = True
-            _discover(f"{__name__}.described")
+        while self._pending:
+            _discover(self._pending.pop(0))
 
     def __contains__(self, name):
         if not dict.__contains__(self, name):
@@ -82,6 +83,24 @@ def register(cls: type[System]) -> type[System]:
     return cls
 
 
+#: the packages given to ``provide``, in order (``distributed`` replays them on its workers)
+PROVIDED: list[str] = []
+
+
+def provide(package: str) -> None:
+    """Make the systems of ``package`` (a layer above this one, which calls this when it
+    is imported) known on first need: its modules are imported, and their systems
+    registered, only when a name is not found among the rest or all are asked for."""
+    if package not in PROVIDED:
+        PROVIDED.append(package)
+        _Registry._pending.append(package)
+
+
+def _ours(cls) -> bool:
+    """Whether ``cls`` is one of the package's systems (not loaded from a user's file)."""
+    return cls.__module__.startswith("morphval.")
+
+
 def systems_in(module) -> list[type[System]]:
     """The named System subclasses a module defines (not those it imports)."""
     return [obj for obj in vars(module).values()
@@ -91,14 +110,15 @@ def systems_in(module) -> list[type[System]]:
 
 def _discover(package: str = __name__) -> None:
     """Register the systems of ``package``'s modules (not of its subpackages), the
-    package's own kept in thesis (section) order ahead of any loaded from a file."""
+    package's own (here and provided) kept in thesis (section) order ahead of any loaded
+    from a file."""
     found = []
     for info in pkgutil.iter_modules(importlib.import_module(package).__path__):
         if not info.ispkg:
             found += systems_in(importlib.import_module(f"{package}.{info.name}"))
     for cls in sorted(found, key=lambda c: tuple(int(s) for s in c.section.split("."))):
         register(cls)
-    ours = [c for c in dict.values(SYSTEMS) if c.__module__.startswith(__name__ + ".")]
+    ours = [c for c in dict.values(SYSTEMS) if _ours(c)]
     ours.sort(key=lambda c: tuple(int(s) for s in c.section.split(".")))
     theirs = [c for c in dict.values(SYSTEMS) if c not in ours]
     dict.clear(SYSTEMS)
@@ -157,7 +177,7 @@ def default_models() -> dict[str, str]:
     (``models/``)."""
     models = {}
     for name, cls in SYSTEMS.items():
-        if not cls.__module__.startswith(__name__ + "."):
+        if not _ours(cls):
             continue
         for variant in cls.variants:
             suffix = "" if variant == "joint" else f"_{variant}"
@@ -167,5 +187,5 @@ def default_models() -> dict[str, str]:
 
 _discover()
 
-__all__ = ["FORMS", "SYSTEMS", "Framing", "GrowthFamily", "ParameterError", "System",
-           "default_models", "get", "load_file", "lookup", "morphing", "register"]
+__all__ = ["FORMS", "PROVIDED", "SYSTEMS", "Framing", "GrowthFamily", "ParameterError", "System",
+           "default_models", "get", "load_file", "lookup", "morphing", "provide", "register"]

@@ -12,8 +12,8 @@ force, as the rotary pendulum becomes the cart-pole (section 4.3).
 """
 from __future__ import annotations
 
-from ...mechanism import examples
-from ...mechanism.system import described, growth
+from .. import examples
+from ..system import described, growth
 
 CartDoublePole = described(examples.CART_DOUBLE_POLE, name="cart_double_pole",
                            title="double inverted pendulum on a cart", section="7.2.3",

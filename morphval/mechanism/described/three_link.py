@@ -14,10 +14,10 @@ theta_i = -q_(i+1) (tested).
 """
 from __future__ import annotations
 
-from ...mechanism import examples
-from ...mechanism.description import Actuator, Hinge, Link, Mechanism, Parameter, PointMass, Slide
-from ...mechanism.system import described, growth
-from ..planar_arm import TIP, UNIFORM_ROD
+from .. import examples
+from ..description import Actuator, Hinge, Link, Mechanism, Parameter, PointMass, Slide
+from ..system import described, growth
+from ...systems.planar_arm import TIP, UNIFORM_ROD
 
 _P = {p.name: p for p in examples.THREE_LINK.parameters}
 

@@ -1,0 +1,119 @@
+"""Each layer of the package imports only those below it (README, "Layout").
+
+The order is read from the README's layout block, so the list people read is the one
+held: every module of the package belongs to a layer, no module imports one of a layer
+above its own (lazy imports inside functions too), and importing a whole layer in a
+fresh process (the registry asked for every system) loads nothing above it. The
+described systems live above ``systems`` and join its registry through
+``systems.provide``: all thirteen are there once ``morphval.mechanism`` is imported.
+"""
+import ast
+import json
+import pathlib
+import re
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).parents[1]
+PACKAGE = ROOT / "morphval"
+
+
+def readme_layers() -> list[list[str]]:
+    """The layers, lowest first, each a list of top-level names (``systems``, ``cli``)."""
+    text = (ROOT / "README.md").read_text()
+    block = text.split("## Layout", 1)[1].split("```", 2)[1]
+    layers = []
+    for line in block.splitlines():
+        if line.startswith("morphval/"):
+            head = re.match(r"morphval/[\w/.]+(, [\w.]+)*", line).group()
+            layers.append([re.sub(r"(/|\.py)$", "", n.strip().removeprefix("morphval/"))
+                           for n in head.split(",")])
+    return layers
+
+
+LAYERS = readme_layers()
+LEVEL = {name: i for i, layer in enumerate(LAYERS) for name in layer}
+
+
+def modules():
+    """(dotted name, path) of every module of the package."""
+    for path in sorted(PACKAGE.rglob("*.py")):
+        parts = path.relative_to(ROOT).with_suffix("").parts
+        yield ".".join(parts[:-1] if parts[-1] == "__init__" else parts), path
+
+
+def imported(name: str, path: pathlib.Path) -> set[str]:
+    """The package's modules that the module imports anywhere in its text."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[:len(package.split(".")) - node.level + 1]
+                base = ".".join(up + ([node.module] if node.module else []))
+            found |= {base} if node.module else {f"{base}.{a.name}" for a in node.names}
+    return {m for m in found if m.startswith("morphval.")}
+
+
+def level(module: str) -> int:
+    return LEVEL[module.split(".")[1]]
+
+
+def test_the_readme_places_every_module_in_a_layer():
+    assert len(LAYERS) >= 8, LAYERS  # the parse found the block
+    tops = {name.split(".")[1] for name, _ in modules() if name != "morphval"}
+    assert tops <= set(LEVEL), f"not in the README's layout: {sorted(tops - set(LEVEL))}"
+
+
+def test_no_module_imports_a_layer_above_its_own():
+    upward = [f"{name} imports {other}" for name, path in modules() if name != "morphval"
+              for other in sorted(imported(name, path)) if level(other) > level(name)]
+    assert not upward, upward
+
+
+def _loaded_after_importing(layer: list[str]) -> set[str]:
+    """The top-level names of the package's modules loaded in a fresh process that
+    imports every module of ``layer`` and asks the registry (if it loaded) for every
+    system."""
+    names = [name for name, _ in modules() if name.split(".")[1:2] and name.split(".")[1] in layer]
+    code = ("import importlib, json, sys\n"
+            f"for name in {names!r}:\n"
+            "    importlib.import_module(name)\n"
+            "if 'morphval.systems' in sys.modules:\n"
+            "    list(sys.modules['morphval.systems'].SYSTEMS)\n"
+            "print(json.dumps(sorted({m.split('.')[1] for m in sys.modules "
+            "if m.startswith('morphval.')})))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, cwd=ROOT)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return set(json.loads(done.stdout.splitlines()[-1]))
+
+
+@pytest.mark.parametrize("layer", LAYERS[:-1], ids=lambda layer: layer[0])
+def test_importing_a_layer_loads_no_layer_above_it(layer):
+    above = {name for higher in LAYERS[LAYERS.index(layer) + 1:] for name in higher}
+    loaded = _loaded_after_importing(layer) & above
+    assert not loaded, f"importing {layer} loaded {sorted(loaded)}"
+
+
+def test_the_registry_holds_the_thesis_systems_and_the_described_ones():
+    code = ("import json\n"
+            "from morphval import systems\n"
+            "alone = list(systems.SYSTEMS)\n"
+            "from morphval import mechanism\n"
+            "print(json.dumps([alone, {n: c.__module__ for n, c in systems.SYSTEMS.items()}]))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, cwd=ROOT)
+    assert done.returncode == 0, done.stderr[-2000:]
+    alone, every = json.loads(done.stdout.splitlines()[-1])
+    assert len(every) == 13, every  # the thesis's seven and section 7.2's three with targets
+    assert list(every)[:len(alone)] == alone  # the thesis's systems first, in their order
+    assert all(every[n].startswith("morphval.systems.") for n in alone)
+    assert all(every[n].startswith("morphval.mechanism.described.")
+               for n in set(every) - set(alone)), every
+    assert len(alone) == 7
