@@ -206,7 +206,7 @@ BAD = [
     (lambda: dm.pi_groups(PENDULUM, repeating=("m", "ll", "g")),
      r"repeating variable: must be one of m, l, g, got 'll'; did you mean 'l'\?"),
     (lambda: dm.pi_groups(PENDULUM, repeating=("m", "l")), r"repeating: m, l span 2 of the 3"),
-    (lambda: dm.pi_groups([("m", "kg"), ("l", "m")]), r"repeating: no gravity parameter"),
+    (lambda: dm.pi_groups([("m", "kg"), ("l", "m")]), r"repeating: the mechanism has no gravity parameter"),
     (lambda: dm.pi_groups([("m", "kg"), ("m", "m")]), r"parameters: duplicate name 'm'"),
     (lambda: dm.monomial_exponents(sp.Symbol("a") + 1, []), r"expr: a \+ 1 is not a monomial"),
 ]

@@ -41,7 +41,10 @@ Two joints leave the plain hinge and slide:
 
 A value (length, mass, com, inertia, at, zero, direction, radius, surface,
 track) is a number in SI units, a parameter's name or an expression of
-parameters (``"L1/2"``, ``"m1*L1**2/12"``, ``"pi/2"``) of the right dimension.
+parameters (``"L1/2"``, ``"m1*L1**2/12"``, ``"pi/2"``) of the right dimension;
+a nonzero number of a dimensioned kind becomes a parameter of its own
+(``constants``: ``armature=0.01`` on joint q1 is ``a_q1``, 0.01 kg m^2), so that
+the dimensional analysis sees it.
 Everything is checked on construction and a bad description raises
 ``InputError`` naming the part.
 """
@@ -250,7 +253,11 @@ class Mechanism:
             if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
                 raise InputError(f"mechanism {self.name!r}: {f}", f"must be a sequence, got {value!r}")
             object.__setattr__(self, f, tuple(value))
+        from .constants import named
         from .validate import validate
+
+        for f, value in named(self).items():  # bare SI numbers become parameters
+            object.__setattr__(self, f, value)
 
         validate(self)
 

@@ -133,10 +133,20 @@ def default_repeating(parameters) -> tuple:
     for role, vector in ROLES.items():
         hits = [n for j, n in enumerate(names) if tuple(D[:, j]) == vector]
         if not hits:
-            raise InputError("repeating", f"no {role} parameter among {', '.join(names)}; "
-                             "name the repeating variables")
+            raise _missing(role, names)
         found[role] = "g" if role == "gravity" and "g" in hits else hits[-1]
     return found["length"], found["mass"], found["gravity"]
+
+
+def _missing(role: str, names) -> InputError:
+    """The error for a mechanism with no parameter of a repeating variable's ``role``
+    (point masses on slides only have no length)."""
+    unit = {"length": "m", "mass": "kg", "gravity": "m/s^2"}[role]
+    return InputError("repeating", f"the mechanism has no {role} parameter ({unit}) among "
+                      f"{', '.join(names)}: the dimensionless form is written in units of a "
+                      "length, a mass and gravity (Buckingham's repeating variables): add a "
+                      f"{role} Parameter to the description (point masses on slides have no "
+                      "length of their own: a reference length such as the slides' travel)")
 
 
 def _check_repeating(D, names, repeating) -> tuple:
@@ -144,6 +154,9 @@ def _check_repeating(D, names, repeating) -> tuple:
     if isinstance(repeating, str) or not hasattr(repeating, "__iter__"):
         raise InputError("repeating", f"must be a sequence of parameter names, got {repeating!r}")
     repeating = tuple(repeating)
+    for role, r in zip(ROLES, repeating):  # (length, mass, gravity): an empty one is missing
+        if not r:
+            raise _missing(role, names)
     for r in repeating:
         choice("repeating variable", r, names)
     if len(set(repeating)) != len(repeating):
