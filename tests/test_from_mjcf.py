@@ -31,7 +31,7 @@ from morphval.checks.crosscheck import MUJOCO_TOLERANCE, mass_and_bias_errors
 from morphval.errors import InputError
 from morphval.mechanism import Hinge, as_system
 from morphval.mechanism.derive import mass_centres
-from morphval.mechanism.from_mjcf import crosscheck_file, file_system, read
+from morphval.mechanism.from_mjcf import ANGLE_TOLERANCE, RESIDUE, crosscheck_file, file_system, read
 from morphval.sim.plant import MujocoPlant
 from morphval.systems.lagrange import coordinates
 
@@ -162,8 +162,7 @@ def test_acrobot_parameters_are_the_files():
     # the upper arm's capsule (1 kg, 1 m, radius 0.05): MuJoCo's moment about y, the normal
     model = mujoco.MjModel.from_xml_path(FILES["acrobot"])
     assert values["I_upper_arm"] == pytest.approx(model.body("upper_arm").inertia[1], rel=1e-14)
-    assert mech.joint("elbow").at == ("L_upper_arm", 0.0) and mech.joint("shoulder").zero == \
-        pytest.approx(np.pi / 2)
+    assert mech.joint("elbow").at == ("L_upper_arm", 0.0) and mech.joint("shoulder").zero == "pi/2"
 
 
 @pytest.mark.parametrize("name", list(FILES))
@@ -228,8 +227,8 @@ def test_a_misread_ref_is_caught(planar):
     import dataclasses
 
     mech = read(planar)
-    joints = tuple(dataclasses.replace(j, zero=j.zero - np.radians(17)) if j.coordinate == "q1"
-                   else j for j in mech.joints)
+    joints = tuple(dataclasses.replace(j, zero=_value(mech, j.zero) - np.radians(17))
+                   if j.coordinate == "q1" else j for j in mech.joints)
     wrong = as_system(dataclasses.replace(mech, joints=joints))()
     right = file_system(planar)()
     plant = MujocoPlant(right)
@@ -330,3 +329,65 @@ def test_unreadable_and_missing_files_are_refused(tmp_path):
         read(42)
     with pytest.raises(InputError, match=r"^states: "):
         crosscheck_file(FILES["pendulum"], states=0)
+
+
+# ---- (e) readable numbers -------------------------------------------------------
+#: a cart with a pole drawn upright and a pole drawn at 30 degrees from it, under a
+#: gravity tilted 1.02e-6 rad off -z (Gymnasium's inverted double pendulum's "1e-5 0
+#: -9.81") and a cart turned 90 degrees by a rounded quaternion
+TILTED = """
+<mujoco model="tilted"><option gravity="1e-5 0 -9.81"/>
+  <worldbody><body name="cart">
+    <joint name="slider" type="slide" axis="1 0 0"/><geom size=".1" mass="1"/>
+    <body name="pole"><joint name="hinge" axis="0 1 0"/>
+      <geom type="capsule" fromto="0 0 0 0 0 0.6" size="0.045" mass="1"/>
+      <body name="pole2" pos="0 0 0.6" euler="0 30 0"><joint name="hinge2" axis="0 1 0"/>
+        <geom type="capsule" fromto="0 0 0 0 0 0.6" size="0.045" mass="1"/></body>
+    </body></body></worldbody>
+  <actuator><motor name="slide" joint="slider" gear="500"/></actuator>
+</mujoco>"""
+
+
+def _numbers(expr) -> set:
+    """The numbers in a sympy matrix other than small integers and pi's fractions."""
+    import sympy as sp
+
+    return {a for entry in expr for a in sp.preorder_traversal(entry) if a.is_Number
+            and not (a.is_Rational and a.q <= 360 and abs(a.p) <= 1000)}
+
+
+def test_angles_are_multiples_of_pi_and_a_tilt_a_float(tmp_path):
+    """Today: zero 15707963267948918447/10000000000000000000 and sin(10193679918447/10^19).
+    Now pi/2 (within ANGLE_TOLERANCE), pi/6, and the tilt of gravity kept apart as a
+    float residue below RESIDUE; the file still crosschecks to the measured bar."""
+    import sympy as sp
+
+    path = tmp_path / "tilted.xml"
+    path.write_text(TILTED)
+    mech = read(str(path))
+    tilt = float(np.arctan2(1e-5, 9.81))
+    zeros = {j.coordinate: getattr(j, "zero", None) for j in mech.joints}
+    assert zeros["hinge2"] == "-pi/6"  # euler 30 degrees about +y, the hinge ccw about -n
+    assert isinstance(zeros["hinge"], str) and zeros["hinge"].startswith("pi/2 ")
+    residue = float(sp.sympify(zeros["hinge"]) - sp.pi / 2)
+    assert abs(abs(residue) - tilt) <= ANGLE_TOLERANCE and abs(residue) < RESIDUE
+    lag = as_system(mech).lagrangian(as_system(mech).Params.symbols())
+    M = sp.Matrix(lag.mass_matrix)
+    assert not _numbers(M), _numbers(M)  # the cart and the poles at exactly right angles
+    leftover = _numbers(sp.Matrix(lag.gravity))
+    assert leftover and all(isinstance(a, sp.Float) for a in leftover), leftover
+    doc = crosscheck_file(str(path), states=20)
+    assert doc["passed"] and max(doc[k] for k in ERRORS) <= MEASURED_BAR, doc
+
+
+def test_an_angle_off_every_multiple_of_pi_stays_a_number(tmp_path):
+    """Gymnasium's inverted pendulum draws its pole 0.001 m off vertical over 0.6 m:
+    its axis is 1.7e-3 rad from pi/2 (above RESIDUE): a float, not a 14-digit ratio."""
+    path = tmp_path / "leaning.xml"
+    path.write_text('<mujoco><worldbody><body name="cart"><joint name="slider" type="slide" '
+                    'axis="1 0 0"/><geom size=".1" mass="1"/><body name="pole"><joint '
+                    'name="hinge" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0.001 0 0.6" '
+                    'size="0.045" mass="1"/></body></body></worldbody></mujoco>')
+    zero = read(str(path)).joint("hinge").zero
+    lean = np.arctan2(0.001, 0.6)  # the hinge turns about +y, clockwise in the x-z view
+    assert abs(abs(float(zero)) - (np.pi / 2 - lean)) <= 1e-14, zero

@@ -73,6 +73,14 @@ its SI pint unit and the file's value as default (a negative value is written
 has no damping to change). Angles (hinge zeros, slide directions) and the
 world position of the root joints stay numbers: the angles are the tree's
 shape, and the root's position shifts V by a constant and enters no equation.
+An angle is written so that the equations read: within ``ANGLE_TOLERANCE``
+(1e-12 rad) of a rational multiple of pi (denominator up to 360) it is that
+multiple (``pi/2``, not 1.5707963267948918); within ``RESIDUE`` (1e-4 rad) of a
+multiple of pi/12 it is the multiple plus the residue kept to 1e-12 rad (a file's
+small tilt: Gymnasium's inverted double pendulum's gravity (1e-5, 0, -9.81) gives
+``pi/2 + 1.019368e-06``, so that a right angle between two of its bodies is
+exactly one and the tilt shows as a float); any other angle is a float
+(``1.56912966167144``), never a long ratio.
 Offsets below 1e-12 of the mechanism's size (and an inertia below 1e-12 of
 the body's largest principal moment) are the rounding of the frames' rotations
 (cos(pi/2) = 6e-17) and read as 0; values keep 15 significant digits
@@ -108,6 +116,7 @@ import keyword
 import math
 import os
 import re
+from fractions import Fraction
 
 import mujoco
 import numpy as np
@@ -120,6 +129,19 @@ from .description import WORLD, Actuator, Hinge, Link, Mechanism, Parameter, Sli
 PLANAR_TOLERANCE = 1e-10
 #: offsets below this fraction of the mechanism's size are rounding: read as 0
 ROUNDING = 1e-12
+#: an angle within this (rad) of a rational multiple of pi (denominator up to
+#: ``PI_DENOMINATOR``) is that multiple, and a residue is kept to this grid: the frames'
+#: rotations round at 1e-16 rad, and 1e-12 rad moves M and the bias by 1e-12 relative,
+#: far below the cross-check's 1e-9
+ANGLE_TOLERANCE = 1e-12
+#: the largest denominator of a multiple of pi an angle is read as: every whole and half
+#: degree (pi/360) and the usual fractions (pi/2, pi/3, pi/12)
+PI_DENOMINATOR = 360
+#: an angle within this (rad) of a multiple of pi/12 (but not within
+#: ``ANGLE_TOLERANCE``) is that multiple plus its residue, written apart (``pi/2 +
+#: 1.019368e-06``): a file's small tilt, such as Gymnasium's inverted double pendulum's
+#: gravity of (1e-5, 0, -9.81); other angles are plain numbers
+RESIDUE = 1e-4
 
 _HINGE, _SLIDE = mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE
 _OBJ = mujoco.mjtObj
@@ -387,6 +409,28 @@ def _wrap(angle: float) -> float:
     return math.remainder(angle, 2 * math.pi)
 
 
+def _pi_times(k: Fraction) -> str:
+    """k pi as an expression: ``pi/2``, ``-3*pi/4``."""
+    num = {1: "", -1: "-"}.get(k.numerator, f"{k.numerator}*")
+    return f"{num}pi" + (f"/{k.denominator}" if k.denominator != 1 else "")
+
+
+def _angle(angle: float):
+    """An angle (rad, wrapped to [-pi, pi]) as the description writes it: 0, a rational
+    multiple of pi, that multiple plus a residue, or a number (the constants above)."""
+    x = _wrap(angle)
+    k = Fraction(x / math.pi).limit_denominator(PI_DENOMINATOR)
+    if abs(x - k * math.pi) <= ANGLE_TOLERANCE:
+        return 0.0 if k == 0 else _pi_times(k)
+    k = Fraction(round(x / math.pi * 12), 12)
+    residue = round(x - k * math.pi, 12)
+    if abs(residue) > RESIDUE:
+        return repr(_round(x))  # text: the equations show it as a float, not a long ratio
+    if k == 0:
+        return repr(residue)
+    return f"{_pi_times(k)} {'+' if residue > 0 else '-'} {abs(residue)!r}"
+
+
 class _Reader:
     """One compiled model at qpos0, read into a Mechanism (module docstring)."""
 
@@ -509,10 +553,10 @@ class _Reader:
             common["range"] = tuple(float(x) for x in m.jnt_range[j])
         phi_p = self.frames[p][1]
         if not hinge:
-            direction = _wrap(self.angle(self.point(self.data.xaxis[j])) - phi_p)
+            direction = _angle(self.angle(self.point(self.data.xaxis[j])) - phi_p)
             return Slide(name, self.bodies[p], self.bodies[b], direction=direction, **common)
         sense = 1 if self.data.xaxis[j] @ self.n > 0 else -1
-        zero = _wrap(self.frames[b][1] - phi_p - sense * m.qpos0[m.jnt_qposadr[j]])
+        zero = _angle(self.frames[b][1] - phi_p - sense * m.qpos0[m.jnt_qposadr[j]])
         return Hinge(name, self.bodies[p], self.bodies[b], zero=zero,
                      sense="ccw" if sense > 0 else "cw", **common)
 
