@@ -106,7 +106,9 @@ def test_the_registry_holds_the_thesis_systems_and_the_described_ones():
             "from morphval import systems\n"
             "alone = list(systems.SYSTEMS)\n"
             "from morphval import mechanism\n"
-            "print(json.dumps([alone, {n: c.__module__ for n, c in systems.SYSTEMS.items()}]))\n")
+            "every = {n: c.__module__ for n, c in systems.SYSTEMS.items()}\n"
+            "assert callable(mechanism.described)  # the function, not a subpackage's name\n"
+            "print(json.dumps([alone, every]))\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=300, cwd=ROOT)
     assert done.returncode == 0, done.stderr[-2000:]
@@ -114,6 +116,6 @@ def test_the_registry_holds_the_thesis_systems_and_the_described_ones():
     assert len(every) == 13, every  # the thesis's seven and section 7.2's three with targets
     assert list(every)[:len(alone)] == alone  # the thesis's systems first, in their order
     assert all(every[n].startswith("morphval.systems.") for n in alone)
-    assert all(every[n].startswith("morphval.mechanism.described.")
+    assert all(every[n].startswith("morphval.mechanism.beyond.")
                for n in set(every) - set(alone)), every
     assert len(alone) == 7

@@ -133,7 +133,8 @@ ROUNDING = 1e-12
 #: ``PI_DENOMINATOR``) is that multiple, and a residue is kept to this grid: the frames'
 #: rotations round at 1e-16 rad, and 1e-12 rad moves M and the bias by 1e-12 relative,
 #: far below the cross-check's 1e-9
-ANGLE_TOLERANCE = 1e-12
+ANGLE_DIGITS = 12
+ANGLE_TOLERANCE = 10.0 ** -ANGLE_DIGITS
 #: the largest denominator of a multiple of pi an angle is read as: every whole and half
 #: degree (pi/360) and the usual fractions (pi/2, pi/3, pi/12)
 PI_DENOMINATOR = 360
@@ -423,7 +424,7 @@ def _angle(angle: float):
     if abs(x - k * math.pi) <= ANGLE_TOLERANCE:
         return 0.0 if k == 0 else _pi_times(k)
     k = Fraction(round(x / math.pi * 12), 12)
-    residue = round(x - k * math.pi, 12)
+    residue = round(x - k * math.pi, ANGLE_DIGITS)
     if abs(residue) > RESIDUE:
         return repr(_round(x))  # text: the equations show it as a float, not a long ratio
     if k == 0:
