@@ -119,3 +119,21 @@ def test_the_registry_holds_the_thesis_systems_and_the_described_ones():
     assert all(every[n].startswith("morphval.mechanism.beyond.")
                for n in set(every) - set(alone)), every
     assert len(alone) == 7
+
+
+def test_a_dask_worker_knows_the_provided_systems():
+    """A worker imports only what unpickling its job names (``studies``, not
+    ``mechanism``): ``distributed`` replays what this process was provided."""
+    code = ("from morphval import distributed, systems\n"
+            "try:\n"
+            "    systems.lookup('acrobot')\n"
+            "    raise SystemExit('known before it was provided')\n"
+            "except ValueError:\n"
+            "    pass\n"
+            "cls = distributed._run_providing(['morphval.mechanism.beyond'], systems.lookup, "
+            "'acrobot')\n"
+            "print(cls.__module__)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, cwd=ROOT)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split() == ["morphval.mechanism.beyond.acrobot"]
