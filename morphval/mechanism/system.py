@@ -350,7 +350,9 @@ def _framing(mech: Mechanism, grown: str | None) -> Framing:
             carried.append(j.child)
     names = carried or [b.name for b in mech.bodies]
     rotary = any(isinstance(j, Turntable) for j in mech.joints)
-    tip = (("body", names[0]),) if rotary else ()  # the arm's tip: the view turns with it
+    # the joint the carried bodies hang from (the lever's tip): the moving parts' extent
+    # starts there (``output.camera.FILL``), and under a turntable the view turns with it
+    tip = (("body", names[0]),)
     return Framing(moving=tip + tuple(("geom", f"{n}_com") for n in names),
                    anchors=() if rotary else ((0.0, 0.0, 0.0),), rotary=rotary,
                    front=tuple(f"{n}_com" for n in names))

@@ -84,6 +84,12 @@ ROTARY_ELEVATION = -5.0
 ROTARY_FIXED_SPREAD = 45.0
 #: the view holds the points' box times MARGIN, plus PAD reference lengths
 MARGIN, PAD = 1.25, 0.3
+#: the moving parts (the box of the framed moving points, its diagonal, at its largest over
+#: the frames) span at least FILL of the image height: a view that would show them smaller
+#: drops the anchors (a pivot 5 lengths away is not near) or follows them, and is cut to
+#: FILL_MARGIN times their box; 0.4 of the points' box gives >= 1/3 of the drawn parts'
+#: pixels (the bob's sphere and the rod's caps add; ``tests/test_render.py`` measures it)
+FILL, FILL_MARGIN = 0.4, 1.1
 #: the display floor lies at least this many reference lengths below the lowest point
 FLOOR_GAP = 0.5
 #: ``front`` geoms come this much nearer the camera: metres + reference lengths
@@ -249,7 +255,7 @@ class SystemView:
                         and m.geom_bodyid[g] == 0]
         self.data = mujoco.MjData(m)
         self.J = reduction(m, self.n) if variant == "joint" else None
-        self._renderer = None
+        self._renderer = self._segmenter = None
 
     # ---- state -----------------------------------------------------------
     def set_state(self, q, qd=None) -> None:
@@ -328,15 +334,21 @@ class SystemView:
         br = min(max(bottom_reserve, 0.0), 0.6 - tr)
         free = 1.0 - tr - br  # the fraction of the image height the framed points get
 
-        def needed(uv):  # half-height holding 2-D points uv (..., 2)
+        def box(uv):  # half-height just holding 2-D points uv (..., 2)
             uv = uv.reshape(-1, 2)
             span = uv.max(axis=0) - uv.min(axis=0)
-            return max(span[1] / 2, span[0] / 2 / aspect) * MARGIN + pad
+            return max(span[1] / 2, span[0] / 2 / aspect)
+
+        def needed(uv):  # with the margins, at most ``cap`` where the box fits in it
+            h = box(uv) * MARGIN + pad
+            return min(h, cap) if box(uv) * FILL_MARGIN <= cap else h
 
         def lookat(uv, f, r, u, depth, half):
             c = (uv.reshape(-1, 2).max(axis=0) + uv.reshape(-1, 2).min(axis=0)) / 2
             return c[0] * r + (c[1] + half * (tr - br) / free) * u + depth * f
 
+        cap = self._fill_half(P, az, el, free)
+        lo_half = min(lo_half, cap)
         mode, half, with_anchors, centres = "follow", None, False, None
         if fixed_az:
             f, r, u = _basis(az[0], el)
@@ -347,7 +359,7 @@ class SystemView:
                 uv = np.concatenate([uv_moving.reshape(-1, 2), A @ B.T]) if use_anchors \
                     else uv_moving.reshape(-1, 2)
                 h = needed(uv)
-                if h <= (anchor_half if use_anchors else hi_half):
+                if h <= min(anchor_half if use_anchors else hi_half, cap):
                     mode, half, with_anchors = "fixed", max(h, lo_half), use_anchors
                     centres = [lookat(uv, f, r, u, depth, half)] * len(P)
                     break
@@ -385,6 +397,20 @@ class SystemView:
                           float(half / self.scale), bool(with_anchors))
 
     @staticmethod
+    def _fill_half(P, az, el, free: float) -> float:
+        """The largest half-height of the framed region (metres) at which the moving
+        parts' box (its diagonal on screen, at its largest over the frames ``P``) spans
+        FILL of the image; infinite for a single moving point (a ball: no size to fill)."""
+        if P.shape[1] < 2:
+            return math.inf
+        size = 0.0
+        for i, a in enumerate(az):
+            _, r, u = _basis(a, el)
+            uv = P[i] @ np.stack([r, u]).T
+            size = max(size, float(np.linalg.norm(uv.max(axis=0) - uv.min(axis=0))))
+        return size * free / (2 * FILL) if size > 0 else math.inf
+
+    @staticmethod
     def _camera(lookat, distance, azimuth, elevation) -> mujoco.MjvCamera:
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
@@ -420,10 +446,22 @@ class SystemView:
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         return renderer.render()
 
+    def segmentation(self, cam: mujoco.MjvCamera) -> np.ndarray:
+        """The current state through ``cam`` as the id of the body each pixel shows
+        (height x width ints; -1: sky or no geom)."""
+        if self._segmenter is None:
+            self._segmenter = make_renderer(self.model, self.height, self.width)
+            self._segmenter.enable_segmentation_rendering()
+        self._segmenter.update_scene(self.data, camera=cam)
+        ids, types = np.moveaxis(self._segmenter.render(), -1, 0)
+        geom = (types == mujoco.mjtObj.mjOBJ_GEOM) & (ids >= 0)
+        return np.where(geom, self.model.geom_bodyid[np.where(geom, ids, 0)], -1)
+
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for name in ("_renderer", "_segmenter"):
+            if getattr(self, name) is not None:
+                getattr(self, name).close()
+                setattr(self, name, None)
 
     def __enter__(self):
         return self

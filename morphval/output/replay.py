@@ -111,8 +111,10 @@ def _panel(traj: Trajectory, times, variant, width, height, headline,
                   traj.status, frozen, label)
 
 
-def _write(panels, path, fps, width, height, match_framing=False) -> dict:
-    """Plan cameras, render every frame of every panel, hstack, encode."""
+def plan(panels, width, height, match_framing=False):
+    """Plan every panel's cameras (``_Panel.plan``), the label's and the banner's bands
+    kept clear; ``match_framing``: one half-height, in reference lengths, for all
+    panels. Returns the label's font."""
     font = _font(height)
     last = len(panels[0].times) - 1
     top = max(len(wrap(p.lines(i), font, width)) for p in panels for i in (0, last))
@@ -127,6 +129,12 @@ def _write(panels, path, fps, width, height, match_framing=False) -> dict:
         for p in panels:
             p.plan = p.view.plan_camera(p.q, p.qd, at_least=common, top_reserve=reserve,
                                         bottom_reserve=bottom_reserve)
+    return font
+
+
+def _write(panels, path, fps, width, height, match_framing=False) -> dict:
+    """Plan cameras, render every frame of every panel, hstack, encode."""
+    font = plan(panels, width, height, match_framing)
     frames = len(panels[0].times)
     started = time.perf_counter()
     names = " | ".join(p.view.system.name for p in panels)
@@ -233,14 +241,8 @@ def render_side_by_side(original: Trajectory, target: Trajectory, path, *, fps: 
         raise ValueError(f"target is a rollout of {shown_target.name}, not of {system.name}'s "
                          f"target {system.target.name}")
     length = _duration(duration, max(float(original.t[-1]), float(target.t[-1])))
-    times = frame_times(length, fps)
-    behind = _mirrored(system, shown_target)
-    left = _panel(original, times, "joint", width, height,
-                  [system.title + (" (seen from behind)" if behind else ""), growth_text(system)],
-                  behind=behind)
-    right = _panel(target, times, "joint", width, height,
-                   [f"{shown_target.title} (target)", f"{system.growth_parameter} -> inf"])
-    result = _write([left, right], path, fps, width, height, match_framing=True)
+    panels, behind = side_panels(original, target, frame_times(length, fps), width, height)
+    result = _write(panels, path, fps, width, height, match_framing=True)
     for key, traj, shown in (("original", original, system), ("target", target, shown_target)):
         result[key] = {"system": shown.name, "params": shown.params.asdict(),
                        "status": traj.status, "diverged_at": traj.diverged_at,
@@ -254,6 +256,19 @@ def render_side_by_side(original: Trajectory, target: Trajectory, path, *, fps: 
     result["family"] = target.family
     result["original_seen_from_behind"] = behind
     return result
+
+
+def side_panels(original: Trajectory, target: Trajectory, times, width: int, height: int):
+    """([original's panel, target's panel], whether the original is seen from behind)
+    at the frame ``times`` (t/gamma), as ``render_side_by_side`` shows them."""
+    system, shown_target = original.system, target.model_system
+    behind = _mirrored(system, shown_target)
+    left = _panel(original, times, "joint", width, height,
+                  [system.title + (" (seen from behind)" if behind else ""), growth_text(system)],
+                  behind=behind)
+    right = _panel(target, times, "joint", width, height,
+                   [f"{shown_target.title} (target)", f"{system.growth_parameter} -> inf"])
+    return [left, right], behind
 
 
 def _mirrored(original: System, target: System) -> bool:
