@@ -91,16 +91,31 @@ class Parameter:
         return sp.Symbol(self.name, positive=True) if positive else sp.Symbol(self.name, real=True)
 
 
+#: how a ``Link`` may be drawn (``Link.drawn``; pictures only)
+DRAWINGS = ("rod", "disk", "box")
+
+
 @dataclass(frozen=True)
 class Link:
     """A rigid link: ``length`` along its axis, ``mass`` with its centre ``com`` (along the
-    axis from the joint, or (along, across)), centroidal ``inertia`` (0: a point mass)."""
+    axis from the joint, or (along, across)), centroidal ``inertia`` (0: a point mass).
+
+    ``drawn`` (one of DRAWINGS) is how pictures show it, nothing more (the model's mass,
+    inertia and contacts do not change): ``"rod"`` from the joint to the tip, ``"disk"`` a
+    disk of radius ``length`` about the joint in the plane with its rod as a spoke (a
+    wheel), ``"box"`` a bar from the joint to the tip, a fifth of its length thick."""
 
     name: str
     length: Value
     mass: Value
     com: Value | tuple
     inertia: Value = 0.0
+    drawn: str = "rod"
+
+    def __post_init__(self):
+        if self.drawn not in DRAWINGS:
+            raise InputError(f"body {self.name!r}: drawn",
+                             f"must be one of {', '.join(DRAWINGS)}, got {self.drawn!r}")
 
     @property
     def centre(self) -> tuple:

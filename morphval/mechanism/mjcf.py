@@ -194,11 +194,18 @@ def _inertial(mech, element, body, num, L, origin) -> None:
     mu.rigid_inertia(element, pos, m, max(inertia, floor))
 
 
+#: a link's rod is 0.02 of its length in radius, but no thicker than that of a link
+#: ROD_CAP times the shortest: a 10 m boom drawn 0.2 m thick hid its 2 m cable and load
+ROD_CAP = 2.0
+
+
 def _visuals(element, body, num, small, leaf: bool) -> None:
-    """A capsule along a link and a sphere ``<body>_com`` at its mass centre (or at a point
-    mass), sized by the shortest link ``small``: the cameras frame the mass centres
-    (``system.described``'s framing); a leaf's (the tip, the bob) is red and as large as
-    the thesis models' bob, the others orange."""
+    """A rod ``<body>_rod`` along a link, drawn as ``Link.drawn`` says, and a sphere
+    ``<body>_com`` at its mass centre (or at a point mass), sized by the shortest link
+    ``small``: the cameras frame the mass centres (``system.described``'s framing); a
+    leaf's (the tip, the bob) is red and as large as the thesis models' bob, the others
+    orange, and a leaf's rod light grey like the thesis arms' swinging link (the others
+    blue), so that it shows against the link it hangs from."""
     rgba = (0.8, 0.2, 0.2, 1) if leaf else (0.9, 0.6, 0.2, 1)
     size = ((0.08 if leaf else 0.05) * small,)
     if not isinstance(body, Link):
@@ -207,7 +214,21 @@ def _visuals(element, body, num, small, leaf: bool) -> None:
     length = num(body.length, f"body {body.name!r}: length")
     along, across = (num(v, f"body {body.name!r}: com") for v in body.centre)
     if length > 0:
-        mu.visual(element, type="capsule", fromto=(0, 0, 0, length, 0, 0),
-                  size=(0.02 * length,), rgba=(0.3, 0.5, 0.8, 1))
+        _drawing(element, body, length, small, (0.8, 0.8, 0.8, 1) if leaf else (0.3, 0.5, 0.8, 1))
     mu.visual(element, name=f"{body.name}_com", type="sphere", pos=(along, 0, across),
               size=size, rgba=rgba)
+
+
+def _drawing(element, body: Link, length: float, small: float, rgba) -> None:
+    """The visual geoms of ``body.drawn`` (description.DRAWINGS) on a link of ``length``:
+    the plane is the body's x-z, its normal y."""
+    radius = 0.02 * min(length, ROD_CAP * small)
+    if body.drawn == "box":
+        mu.visual(element, name=f"{body.name}_rod", type="box", pos=(length / 2, 0, 0),
+                  size=(length / 2, length / 10, length / 10), rgba=rgba)
+        return
+    mu.visual(element, name=f"{body.name}_rod", type="capsule", fromto=(0, 0, 0, length, 0, 0),
+              size=(radius,), rgba=rgba)
+    if body.drawn == "disk":  # behind its spoke (the rod), translucent: seen from either side
+        mu.visual(element, name=f"{body.name}_disk", type="cylinder", size=(length,),
+                  fromto=(0, radius, 0, 0, 3 * radius, 0), rgba=rgba[:3] + (0.6,))

@@ -355,7 +355,14 @@ def _framing(mech: Mechanism, grown: str | None) -> Framing:
     tip = (("body", names[0]),)
     return Framing(moving=tip + tuple(("geom", f"{n}_com") for n in names),
                    anchors=() if rotary else ((0.0, 0.0, 0.0),), rotary=rotary,
-                   front=tuple(f"{n}_com" for n in names))
+                   front=tuple(f"{n}_com" for n in names)
+                   + tuple(f"{n}_rod" for n in names if _has_rod(mech, n)))
+
+
+def _has_rod(mech: Mechanism, name: str) -> bool:
+    """Whether ``mechanism.mjcf`` draws body ``name`` a rod (a link of non-zero length)."""
+    body = mech.body(name)
+    return isinstance(body, Link) and mech.expression(body.length) != 0
 
 
 def _dimensionless_names(mech: Mechanism, grown: str | None) -> tuple:
