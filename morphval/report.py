@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
+import math
 import os
 import time
 
@@ -67,9 +68,13 @@ def convergence_figure(morphs: list[dict]):
     import matplotlib.pyplot as plt
 
     pairs = sorted({m["original"] for m in morphs})
-    fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 4.4), squeeze=False,
+    cols = math.ceil(math.sqrt(len(pairs)))  # a near-square grid: seven panels in a row
+    rows = math.ceil(len(pairs) / cols)      # were 3234 x 484 px, unreadable at normal size
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.8 * rows), squeeze=False,
                              layout="constrained")
-    for ax, name in zip(axes[0], pairs):
+    for ax in axes.ravel()[len(pairs):]:
+        ax.set_visible(False)
+    for ax, name in zip(axes.ravel(), pairs):
         for m in (m for m in morphs if m["original"] == name):
             style = "o-" if m["engine"] == "analytic" else "x--"
             ax.loglog(m["values"], m["errors"], style,
@@ -87,11 +92,9 @@ def convergence_figure(morphs: list[dict]):
 
 def plot_convergence(morphs: list[dict], path: str) -> None:
     """``convergence_figure`` written to ``path``."""
-    import matplotlib.pyplot as plt
+    from .output.figures import save
 
-    fig = convergence_figure(morphs)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(convergence_figure(morphs), path)
 
 
 def scenarios_figure(runs: list[tuple]):
@@ -137,11 +140,9 @@ def scenarios_figure(runs: list[tuple]):
 
 def plot_scenarios(runs: list[tuple], path: str) -> None:
     """``scenarios_figure`` written to ``path``."""
-    import matplotlib.pyplot as plt
+    from .output.figures import save
 
-    fig = scenarios_figure(runs)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(scenarios_figure(runs), path, dpi=100)
 
 
 def write_report(out: str, *, states: int = 100, log=progress.note) -> bool:

@@ -347,7 +347,8 @@ class SystemView:
             c = (uv.reshape(-1, 2).max(axis=0) + uv.reshape(-1, 2).min(axis=0)) / 2
             return c[0] * r + (c[1] + half * (tr - br) / free) * u + depth * f
 
-        cap = self._fill_half(P, az, el, free)
+        # matched panels (``at_least``) share one scale even where that fills less
+        cap = max(self._fill_half(P, az, el, free), self.scale * (at_least or 0.0))
         lo_half = min(lo_half, cap)
         mode, half, with_anchors, centres = "follow", None, False, None
         if fixed_az:

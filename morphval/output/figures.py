@@ -169,15 +169,49 @@ def build(runs: dict) -> dict:
     return figures
 
 
+def titles(fig) -> list:
+    """The figure's title texts that are shown: its suptitle and every axes' titles."""
+    found = [fig._suptitle] if fig._suptitle is not None else []
+    for ax in fig.axes:
+        found += [ax.title, ax._left_title, ax._right_title]
+    return [t for t in found if t.get_visible() and t.get_text()]
+
+
+def fit_titles(fig) -> None:
+    """Break each title wider than the figure at spaces until it fits (a study plot's
+    one-line title ran off the right edge)."""
+    import textwrap
+
+    renderer = fig.canvas.get_renderer()
+    fig.canvas.draw()
+    room = fig.bbox.width * 0.96
+    for text in titles(fig):
+        lines = text.get_text().split("\n")
+        for _ in range(8):
+            width = text.get_window_extent(renderer).width
+            if width <= room:
+                break
+            longest = max(len(line) for line in lines)
+            lines = [w for line in lines for w in textwrap.wrap(
+                line, max(12, int(longest * room / width) - 1)) or [""]]
+            text.set_text("\n".join(lines))
+
+
+def save(fig, path: str, dpi: int = 110) -> None:
+    """Write ``fig`` to ``path`` with its titles fitted (``fit_titles``) and close it."""
+    import matplotlib.pyplot as plt
+
+    fit_titles(fig)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
 def draw(runs: dict, out: str) -> list[str]:
     """Write every figure whose scenarios are in ``runs`` (name -> (scenario, verdict,
     trajectory)); returns the paths."""
-    import matplotlib.pyplot as plt
-
     paths = []
     for key, fig in build(runs).items():
         path = os.path.join(out, key + ".png")
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
+        save(fig, path, dpi=100)
         paths.append(path)
     return paths

@@ -665,15 +665,22 @@ def plot(doc: dict, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(5.5, 4))
+    from ..output.figures import save
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.6), layout="constrained")
     ax.set_xscale("log")
     ax.set_yscale("log")
     pts = doc["points"]
-    for key, style in (("open_loop_error", "o-"), ("final_state_error", "s--"),
-                       ("closed_loop_error", "x:")):
+    # the open loop's filled dots over the final state's larger hollow squares: where the
+    # two errors agree (a run whose worst error is its last) both stay visible
+    for key, style, marker in (("open_loop_error", "-", dict(marker="o", ms=5, zorder=4)),
+                               ("final_state_error", "--", dict(marker="s", ms=10, mfc="none",
+                                                                mew=1.5, zorder=3)),
+                               ("closed_loop_error", ":", dict(marker="D", ms=6, zorder=4))):
         xs = [p["value"] for p in pts if p[key]]
         if xs:
-            ax.plot(xs, [p[key] for p in pts if p[key]], style, label=key.replace("_", " "))
+            ax.plot(xs, [p[key] for p in pts if p[key]], style, label=key.replace("_", " "),
+                    **marker)
     runs = ("open_loop", "closed_loop")
     for status, color in (("diverged", "red"), ("invalid", "darkorange")):
         # a point marked once, "diverged" over "invalid"; the legend names the runs
@@ -696,10 +703,8 @@ def plot(doc: dict, path: str) -> None:
                  f"{doc['fitted_order']:.2f} (vector field {doc['expected_order']})", fontsize=9,
                  pad=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fig.legend(fontsize=8, loc="outside lower center", ncol=2, frameon=False)  # off the data
+    save(fig, path)
 
 
 def table(doc: dict) -> str:
