@@ -5,6 +5,8 @@ imageio-ffmpeg's binary): mediapy.read_video fails with the bundled ffmpeg
 (measured on these machines). Tests that need a GL context skip where none can be made, as
 MuJoCo's own renderer tests do.
 """
+import math
+
 import numpy as np
 import pytest
 
@@ -412,3 +414,134 @@ def test_ok_run_shorter_than_asked_is_frozen_with_a_notice(gl, tmp_path):
     frames = read_frames(tmp_path / "short.mp4")
     assert len(banner_rows(frames[3])) == 0 and len(banner_rows(frames[-1])) >= 10
     assert L.end_text(0.5, False, None) == "the run ends at t = 0.5 s (picture frozen from here)"
+
+
+# ---- each panel framed on what moves (issue 17, item 6) ---------------------------
+def _crane():
+    from morphval.systems import load_file
+
+    import pathlib
+    load_file(str(pathlib.Path(__file__).parent.parent / "examples" / "boom_crane.py"))
+    return SYSTEMS["boom_crane"]
+
+
+def _side_panels(base, value, q0, qd0):
+    from morphval.output.video import frame_times
+
+    original, target = pair.run_pair(base, value, None, q0, qd0, 2.0)
+    panels, _ = R.side_panels(original, target, frame_times(2.0, 15), VW, VH)
+    R.plan(panels, VW, VH, match_framing=True)
+    return panels
+
+
+def _framed_bodies(view):
+    m = view.model
+    return sorted({int(m.geom(n).bodyid[0]) if kind == "geom" else int(m.body(n).id)
+                   for kind, n in view.focus.moving})
+
+
+def _span(panel, i):
+    """The moving bodies' pixels' box (segmentation render): its diagonal over the height."""
+    panel.view.set_state(panel.q[i], panel.qd[i])
+    mask = np.isin(panel.view.segmentation(panel.plan.cameras[i]), _framed_bodies(panel.view))
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if not len(rows):
+        return 0.0
+    return math.hypot(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1) / VH
+
+
+#: median over 7 frames of the moving parts' span (diagonal / panel height), original and
+#: target, measured at 320x240 with the default growth value, before -> after this framing:
+#: boom_crane 0.096, 0.150 -> 0.442, 0.454; acrobot 0.113, 0.129 -> 0.425, 0.433;
+#: three_link 0.179, 0.196 -> 0.421, 0.446; rotary_double_pendulum 0.400, 0.442 -> 0.446,
+#: 0.471; thesis: rotary_pendulum 0.225, 0.258 -> 0.375, 0.442; pendubot 0.129, 0.129 ->
+#: 0.425, 0.421; two_link 0.275, 0.279 -> 0.421, 0.421 (least frame 0.32). ball_arc's ball
+#: (one moving point, no size to fill) keeps 0.146. The bar: a third (the issue's).
+FRAMED = ("boom_crane", "acrobot", "three_link", "rotary_double_pendulum", "rotary_pendulum",
+          "pendubot", "two_link")
+
+
+@pytest.mark.parametrize("name", FRAMED)
+def test_moving_parts_span_a_third_of_each_panel(gl, name):
+    cls = _crane() if name == "boom_crane" else SYSTEMS[name]
+    q0, qd0 = ([0.0, 0.3], [0.0, 0.0]) if name == "boom_crane" else START[name]
+    panels = _side_panels(cls(), None, q0, qd0)
+    try:
+        for p in panels:
+            spans = [_span(p, i) for i in range(0, 31, 5)]
+            assert np.median(spans) >= 1 / 3, (p.view.system.name, spans)
+    finally:
+        for p in panels:
+            p.view.close()
+
+
+def test_crane_boom_does_not_hide_the_cable_and_load(gl):
+    """Every pixel the cable and load would cover alone is seen (the boom drawn 0.2 m thick
+    hid 43 % of them: 70 of 123 px seen at 320x240, the load's sphere only)."""
+    panels = _side_panels(_crane()(), None, [0.0, 0.3], [0.0, 0.0])
+    view, panel = panels[0].view, panels[0]
+    cable = view.model.body("cable").id
+    try:
+        for i in range(0, 31, 10):
+            view.set_state(panel.q[i], panel.qd[i])
+            seen = (view.segmentation(panel.plan.cameras[i]) == cable).sum()
+            rgba = view.model.geom_rgba.copy()
+            view.model.geom_rgba[view.model.geom_bodyid != cable, 3] = 0  # alpha 0: not drawn
+            alone = (view.segmentation(panel.plan.cameras[i]) == cable).sum()
+            view.model.geom_rgba[:] = rgba
+            assert alone > 100 and seen >= 0.98 * alone  # 2 %: antialiased edges
+    finally:
+        for p in panels:
+            p.view.close()
+
+
+# ---- how a link is drawn -----------------------------------------------------------
+def _wheel(drawn):
+    from morphval.mechanism import Hinge, Link, Mechanism, Parameter, as_system
+
+    return as_system(Mechanism(
+        f"wheel_{drawn}", parameters=(Parameter("m", "kg", 2.0), Parameter("r", "m", 0.5),
+                                      Parameter("l", "m", 1.0), Parameter("g", "m/s^2", 9.81)),
+        bodies=(Link("wheel", length="r", mass="m", com=0, inertia="m*r**2/2", drawn=drawn),
+                Link("load", length="l", mass="m", com="l")),
+        joints=(Hinge("q1", parent="world", child="wheel"),
+                Hinge("q2", parent="wheel", child="load", at=0, zero="down"))))()
+
+
+def test_a_links_drawing_leaves_the_physics_bitwise(gl):
+    import mujoco
+
+    from morphval.systems import mjcf_util as mu
+
+    out = {}
+    for drawn in ("rod", "disk", "box"):
+        system = _wheel(drawn)
+        model = mu.compile_model(system.mjcf("joint"))
+        data = mujoco.MjData(model)
+        data.qpos[:], data.qvel[:] = (0.3, -0.7), (1.1, 0.4)
+        mujoco.mj_forward(model, data)
+        M = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, M)
+        out[drawn] = (M, data.qacc.copy(), model.body_mass.copy(), model.body_inertia.copy())
+        kinds = {model.geom(g).name: model.geom_type[g] for g in range(model.ngeom)}
+        if drawn == "disk":  # a disk of the link's length as radius
+            g = model.geom("wheel_disk")
+            assert kinds["wheel_disk"] == mujoco.mjtGeom.mjGEOM_CYLINDER
+            assert g.size[0] == pytest.approx(0.5)
+        if drawn == "box":
+            assert kinds["wheel_rod"] == mujoco.mjtGeom.mjGEOM_BOX
+        with C.SystemView(system, "joint", W, H) as view:
+            plan = view.plan_camera([[0.3, -0.7]])
+            view.set_state([0.3, -0.7])
+            assert (view.segmentation(plan.cameras[0]) == model.body("wheel").id).sum() > 20
+    for drawn in ("disk", "box"):
+        for a, b in zip(out["rod"], out[drawn]):
+            assert np.array_equal(a, b)
+
+
+def test_a_links_drawing_is_checked():
+    from morphval.errors import InputError
+    from morphval.mechanism import Link
+
+    with pytest.raises(InputError, match="drawn.*rod, disk, box"):
+        Link("wheel", length=1, mass=1, com=0, drawn="wheel")
