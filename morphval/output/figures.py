@@ -96,6 +96,16 @@ def axis_label(name: str, unit: str, note: str = "") -> str:
     return f"{name} [{unit}]" + (f"  ({note})" if note else "")
 
 
+def dimensionless_label(system, name: str) -> str:
+    """The axis label of ``system``'s dimensionless coordinate ``name``: an angle keeps
+    its unit ('theta [rad]'), a length is in reference lengths ('rho [1]  (x / l)')."""
+    i = list(system.dimensionless_coordinates).index(name)
+    full, unit = system.coordinates[i], coordinate_units(system)[i]
+    if unit == "rad":
+        return axis_label(name, unit)
+    return axis_label(name, "1", f"{full} / {system.reference_length}")
+
+
 def residual(full, other):
     """(t [s], |q_other(t) - q_full(t)| (samples x coordinates)) on the full run's times
     that both runs cover; ``other`` (any form) is mapped back to the full form first

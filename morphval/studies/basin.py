@@ -461,6 +461,8 @@ def plot(doc: dict, path: str) -> None:
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
+    from ..output.figures import dimensionless_label, save
+
     order = (STABILIZED, UNSETTLED, DIVERGED, INVALID)
     colors = ("#2ca02c", "#d9d9d9", "#d62728", "#ff9f1c")
     cmap = ListedColormap(colors)
@@ -482,18 +484,19 @@ def plot(doc: dict, path: str) -> None:
         sub = f"{100 * frac:.0f} % stabilized" + ("" if dist is None else f", 1-IoU {dist:.2g}")
         ax.set_title(f"{title}\n{sub}", fontsize=8)
         ax.tick_params(labelsize=7)
+    target = lookup(doc["target"])()
+    x_label, y_label = (dimensionless_label(target, c) for c in doc["coordinates"])
     for ax in axes[-1]:
-        ax.set_xlabel(doc["coordinates"][0], fontsize=8)
+        ax.set_xlabel(x_label, fontsize=8)
     for ax in axes[:, 0]:
-        ax.set_ylabel(doc["coordinates"][1], fontsize=8)
+        ax.set_ylabel(y_label, fontsize=8)
     fig.legend(handles=[Patch(color=c, label=LEGEND[k].split(" (")[0])
                         for k, c in zip(order, colors)],
                loc="lower center", ncol=4, fontsize=7, frameon=False)
     fig.suptitle(f"{doc['system']} -> {doc['target']}: basins of {doc['controller']} "
                  f"({doc['family']}), rates 0, {doc['horizon']:g} t/gamma", fontsize=9)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
 
 
 def table(doc: dict) -> str:
