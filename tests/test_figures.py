@@ -228,3 +228,129 @@ def test_report_silences_only_mujocos_instability_warnings(caplog):
     assert quiet.count >= 2  # MuJoCo's own and the one logged by hand
     assert said and f"{quiet.count} MuJoCo instability warnings" in said[0]
     assert not any(isinstance(f, report._ExpectedWarnings) for f in absl.filters)
+
+
+# ---- titles inside their figures, legends off the data (issue 17, items 6 and 7) ------
+def _study_doc():
+    """A study of the longest shipped names (its one-line title ran ~90 px past the right
+    edge), errors that meet at every value, two diverged points at the top edge."""
+    values = np.logspace(1, 4, 7)
+    points = []
+    for k, v in enumerate(values):
+        diverged = k >= 5
+        error = None if diverged else 3.0 / v
+        points.append({"value": float(v), "open_loop_error": error, "final_state_error": error,
+                       "closed_loop_error": None, "stabilized": None,
+                       "status": "diverged" if diverged else "ok", "cause": None,
+                       "open_loop_status": "diverged" if diverged else "ok",
+                       "closed_loop_status": None})
+    return {"original": "rotary_double_pendulum", "target": "cart_double_pole",
+            "parameter": "R", "parameter_unit": "m", "family": "held_mass", "points": points,
+            "fitted_order": 1.0, "expected_order": 1,
+            "large_enough": {"tolerance": 0.01, "value": 300.0, "bound": "between_values"}}
+
+
+def _basin_doc():
+    from morphval.studies import basin as B
+
+    rows = [B.STABILIZED * 2 + B.DIVERGED * 2] * 4
+    return {"system": "rotary_double_pendulum", "target": "cart_double_pole",
+            "controller": "a_law_with_a_long_name", "family": "held_mass", "parameter": "R",
+            "parameter_unit": "m", "coordinates": ["rho", "theta1"], "grid": 4,
+            "ranges": [[-2.0, 2.0], [-0.5, 0.5]], "horizon": 100.0,
+            "points": [{"value": v, "basin": rows, "stabilized_fraction": 0.5,
+                        "distance_to_target": 0.0} for v in (1.0, 10.0)],
+            "target_basin": rows, "target_fraction": 0.5}
+
+
+@pytest.fixture
+def saved(monkeypatch):
+    """The figures the producers hand to ``figures.save`` (which fits and closes them)."""
+    out = []
+    real = figures.save
+
+    def keep(fig, path, dpi=110):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        real(fig, path, dpi)
+        FigureCanvasAgg(fig)  # closing left it a canvas that cannot draw
+        out.append(fig)
+    monkeypatch.setattr(figures, "save", keep)
+    return out
+
+
+def assert_titles_inside(fig):
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    found = figures.titles(fig)
+    assert found
+    for text in found:
+        box = text.get_window_extent(renderer)
+        assert fig.bbox.x0 <= box.x0 and box.x1 <= fig.bbox.x1 and \
+            fig.bbox.y0 <= box.y0 and box.y1 <= fig.bbox.y1, (text.get_text(), box, fig.bbox)
+
+
+def test_every_producers_titles_fit(saved, tmp_path, runs):
+    from morphval.studies import basin as B
+    from morphval.studies import study as ST
+
+    ST.plot(_study_doc(), str(tmp_path / "study.png"))
+    B.plot(_basin_doc(), str(tmp_path / "basin.png"))
+    report.plot_convergence(_morphs(7), str(tmp_path / "morphs.png"))
+    figures.draw(runs, str(tmp_path))
+    assert len(saved) == 3 + len(figures.FIGURES)
+    for fig in saved:
+        assert_titles_inside(fig)
+
+
+def test_study_plot_shows_both_errors_and_its_legend_covers_no_point(saved, tmp_path):
+    from morphval.studies import study as ST
+
+    ST.plot(_study_doc(), str(tmp_path / "study.png"))
+    fig = saved[0]
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    ax = data_axes(fig)[0]
+    lines = {line.get_label(): line for line in ax.lines}
+    opened, final = lines["open loop error"], lines["final state error"]
+    # the open loop's markers drawn over the final state's, which are hollow and larger
+    assert opened.get_zorder() > final.get_zorder()
+    assert final.get_markerfacecolor() == "none" and final.get_markersize() > opened.get_markersize()
+    assert opened.get_marker() != final.get_marker()
+    legend = legends(fig)[0].get_window_extent(renderer)
+    points = np.vstack([line.get_transform().transform(line.get_xydata()) for line in ax.lines
+                        if line.get_marker() not in (None, "None", "")])
+    assert len(points) >= 12  # 5 + 5 errors, 2 diverged crosses
+    assert not any(legend.contains(x, y) for x, y in points)
+
+
+def _morphs(n):
+    names = ["acrobot", "ball_arc", "pendubot", "rotary_pendulum", "two_link", "three_link",
+             "rotary_double_pendulum"][:n]
+    values = np.logspace(1, 4, 7)
+    return [{"original": name, "target": "t", "parameter": "L", "family": "tip",
+             "engine": engine, "values": list(values), "errors": list(2.0 / values),
+             "order": 1.0, "expected_order": 1} for name in names for engine in ("analytic", "mujoco")]
+
+
+def test_convergence_figure_of_seven_morphs_is_a_grid(tmp_path):
+    """Seven panels in one row were 3234 x 484 px (aspect 6.7)."""
+    fig = report.convergence_figure(_morphs(7))
+    try:
+        width, height = fig.get_size_inches()
+        assert 0.5 <= width / height <= 2
+        assert len(data_axes(fig)) == 7
+        assert_labelled(fig)
+        assert_legends_legible_and_off_the_data(fig)
+    finally:
+        plt.close(fig)
+
+
+def test_basin_axes_carry_units(saved, tmp_path):
+    from morphval.studies import basin as B
+
+    B.plot(_basin_doc(), str(tmp_path / "basin.png"))
+    axes = data_axes(saved[0])
+    l = SYSTEMS["cart_double_pole"].reference_length
+    assert {ax.get_xlabel() for ax in axes if ax.get_xlabel()} == {f"rho [1]  (x / {l})"}
+    assert {ax.get_ylabel() for ax in axes if ax.get_ylabel()} == {"theta1 [rad]"}

@@ -193,17 +193,20 @@ def fit_titles(fig) -> None:
     import textwrap
 
     renderer = fig.canvas.get_renderer()
-    fig.canvas.draw()
-    room = fig.bbox.width * 0.96
+    right = fig.bbox.width
     for text in titles(fig):
-        lines = text.get_text().split("\n")
         for _ in range(8):
-            width = text.get_window_extent(renderer).width
-            if width <= room:
+            fig.canvas.draw()  # a layout engine moves the axes, and their titles, each time
+            box = text.get_window_extent(renderer)
+            if box.x0 >= 0 and box.x1 <= right:
                 break
+            centre = (box.x0 + box.x1) / 2
+            room = {"left": right - box.x0, "right": box.x1}.get(
+                text.get_horizontalalignment(), 2 * min(centre, right - centre)) * 0.95
+            lines = text.get_text().split("\n")
             longest = max(len(line) for line in lines)
             lines = [w for line in lines for w in textwrap.wrap(
-                line, max(12, int(longest * room / width) - 1)) or [""]]
+                line, max(12, int(longest * room / box.width) - 1)) or [""]]
             text.set_text("\n".join(lines))
 
 
