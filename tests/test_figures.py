@@ -250,6 +250,14 @@ def _study_doc():
             "large_enough": {"tolerance": 0.01, "value": 300.0, "bound": "between_values"}}
 
 
+def _lqr_doc():
+    points = [{"value": v, "gain_distance": 1.0 / v, "linearization_distance": 2.0 / v,
+               "stabilized": v < 1e3} for v in np.logspace(1, 4, 4)]
+    return {"system": "rotary_double_pendulum", "target": "cart_double_pole",
+            "family": "held_mass", "parameter": "R", "parameter_unit": "m", "points": points,
+            "exact": False, "fitted_order": 1.0, "expected_order": 1}
+
+
 def _basin_doc():
     from morphval.studies import basin as B
 
@@ -292,13 +300,15 @@ def assert_titles_inside(fig):
 
 def test_every_producers_titles_fit(saved, tmp_path, runs):
     from morphval.studies import basin as B
+    from morphval.studies import lqr as L
     from morphval.studies import study as ST
 
     ST.plot(_study_doc(), str(tmp_path / "study.png"))
     B.plot(_basin_doc(), str(tmp_path / "basin.png"))
     report.plot_convergence(_morphs(7), str(tmp_path / "morphs.png"))
+    L.plot(_lqr_doc(), str(tmp_path / "lqr.png"))
     figures.draw(runs, str(tmp_path))
-    assert len(saved) == 3 + len(figures.FIGURES)
+    assert len(saved) == 4 + len(figures.FIGURES)
     for fig in saved:
         assert_titles_inside(fig)
 

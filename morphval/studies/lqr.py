@@ -267,7 +267,9 @@ def plot(doc: dict, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(5.5, 4))
+    from ..output.figures import save
+
+    fig, ax = plt.subplots(figsize=(5.5, 4), layout="constrained")
     ax.set_xscale("log")
     pts = doc["points"]
     logarithmic = not doc["exact"]  # exact: the distances are 0, drawn on a linear axis
@@ -290,6 +292,4 @@ def plot(doc: dict, path: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)

@@ -440,6 +440,8 @@ def plot(doc, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..output.figures import save
+
     pts, lim = doc["points"], doc["limit"]
     x = [p["value"] for p in pts]
     fig, axes = plt.subplots(2, 2, figsize=(10, 5), height_ratios=[1, 5], sharex="col",
@@ -472,5 +474,4 @@ def plot(doc, path: str) -> None:
         ax.legend(fontsize=7)
     fig.suptitle(f"{doc['system']} -> {doc['target']}, {doc['law']} ({doc['family']}); shaded: "
                  f"the condition fails; dotted: M_d changes definiteness", fontsize=10)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
