@@ -14,7 +14,13 @@ all points over the whole rollout, pivot included, fit in ``anchor_half``
 reference lengths (the whole pendubot at its defaults), or the moving points
 alone fit in ``max_half`` (the pivot is far: the hub of a 1 km arm), the
 camera stays put, so that translation is seen as translation; failing that,
-it follows the moving points frame by frame. The top of the image is kept
+it follows the moving points frame by frame. Whatever it chooses, the moving parts
+(the box of the moving points, its diagonal on screen at its largest over the
+rollout) span at least ``FILL`` of the image height: a view that would show
+them smaller drops the anchors (a pivot is near only where that still holds:
+not the foot of a boom 5 cable lengths long), or takes tighter margins, or
+follows them; a single moving point (the ball) has no size to fill. Panels
+matched to one half-height (``at_least``) keep it. The top of the image is kept
 clear for the label. Near and far clipping planes are set from the camera
 distance, because MuJoCo's default (a fraction of the model's extent) would
 clip a 1 m scene inside a 1 km model. For display only (the rendering model
