@@ -545,3 +545,14 @@ def test_a_links_drawing_is_checked():
 
     with pytest.raises(InputError, match="drawn.*rod, disk, box"):
         Link("wheel", length=1, mass=1, com=0, drawn="wheel")
+
+
+@pytest.mark.parametrize("L1,kept", [(0.2, True), (2.0, False)])
+def test_pivot_kept_in_view_only_where_near(L1, kept):
+    """The pendubot's shoulder 0.4 second-link lengths from the elbow stays in view; at 4
+    (its defaults) the view holding it would show link 2 at ~0.13 of the panel (measured,
+    before the fill rule), so the camera frames link 2 alone."""
+    S = SYSTEMS["pendubot"]
+    with C.SystemView(S(S.Params(L1=L1, Lc1=L1 / 2)), "joint", W, H) as view:
+        plan = view.plan_camera(np.array([[np.pi, 0.0], [np.pi, 0.4]]), top_reserve=0.2)
+        assert plan.mode == "fixed" and plan.anchors == kept
