@@ -325,7 +325,8 @@ def test_study_plot_shows_both_errors_and_its_legend_covers_no_point(saved, tmp_
     opened, final = lines["open loop error"], lines["final state error"]
     # the open loop's markers drawn over the final state's, which are hollow and larger
     assert opened.get_zorder() > final.get_zorder()
-    assert final.get_markerfacecolor() == "none" and final.get_markersize() > opened.get_markersize()
+    assert final.get_markerfacecolor() == "none"
+    assert final.get_markersize() > opened.get_markersize()
     assert opened.get_marker() != final.get_marker()
     legend = legends(fig)[0].get_window_extent(renderer)
     points = np.vstack([line.get_transform().transform(line.get_xydata()) for line in ax.lines
@@ -340,7 +341,8 @@ def _morphs(n):
     values = np.logspace(1, 4, 7)
     return [{"original": name, "target": "t", "parameter": "L", "family": "tip",
              "engine": engine, "values": list(values), "errors": list(2.0 / values),
-             "order": 1.0, "expected_order": 1} for name in names for engine in ("analytic", "mujoco")]
+             "order": 1.0, "expected_order": 1}
+            for name in names for engine in ("analytic", "mujoco")]
 
 
 def test_convergence_figure_of_seven_morphs_is_a_grid(tmp_path):

@@ -418,9 +418,11 @@ def test_ok_run_shorter_than_asked_is_frozen_with_a_notice(gl, tmp_path):
 
 # ---- each panel framed on what moves (issue 17, item 6) ---------------------------
 def _crane():
+    """The shipped boom crane (``examples/boom_crane.py``), registered."""
+    import pathlib
+
     from morphval.systems import load_file
 
-    import pathlib
     load_file(str(pathlib.Path(__file__).parent.parent / "examples" / "boom_crane.py"))
     return SYSTEMS["boom_crane"]
 
