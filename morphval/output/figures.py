@@ -96,6 +96,16 @@ def axis_label(name: str, unit: str, note: str = "") -> str:
     return f"{name} [{unit}]" + (f"  ({note})" if note else "")
 
 
+def dimensionless_label(system, name: str) -> str:
+    """The axis label of ``system``'s dimensionless coordinate ``name``: an angle keeps
+    its unit ('theta [rad]'), a length is in reference lengths ('rho [1]  (x / l)')."""
+    i = list(system.dimensionless_coordinates).index(name)
+    full, unit = system.coordinates[i], coordinate_units(system)[i]
+    if unit == "rad":
+        return axis_label(name, unit)
+    return axis_label(name, "1", f"{full} / {system.reference_length}")
+
+
 def residual(full, other):
     """(t [s], |q_other(t) - q_full(t)| (samples x coordinates)) on the full run's times
     that both runs cover; ``other`` (any form) is mapped back to the full form first
@@ -169,15 +179,52 @@ def build(runs: dict) -> dict:
     return figures
 
 
+def titles(fig) -> list:
+    """The figure's title texts that are shown: its suptitle and every axes' titles."""
+    found = [fig._suptitle] if fig._suptitle is not None else []
+    for ax in fig.axes:
+        found += [ax.title, ax._left_title, ax._right_title]
+    return [t for t in found if t.get_visible() and t.get_text()]
+
+
+def fit_titles(fig) -> None:
+    """Break each title wider than the figure at spaces until it fits (a study plot's
+    one-line title ran off the right edge)."""
+    import textwrap
+
+    renderer = fig.canvas.get_renderer()
+    right = fig.bbox.width
+    for text in titles(fig):
+        for _ in range(8):
+            fig.canvas.draw()  # a layout engine moves the axes, and their titles, each time
+            box = text.get_window_extent(renderer)
+            if box.x0 >= 0 and box.x1 <= right:
+                break
+            centre = (box.x0 + box.x1) / 2
+            room = {"left": right - box.x0, "right": box.x1}.get(
+                text.get_horizontalalignment(), 2 * min(centre, right - centre)) * 0.95
+            lines = text.get_text().split("\n")
+            longest = max(len(line) for line in lines)
+            lines = [w for line in lines for w in textwrap.wrap(
+                line, max(12, int(longest * room / box.width) - 1)) or [""]]
+            text.set_text("\n".join(lines))
+
+
+def save(fig, path: str, dpi: int = 110) -> None:
+    """Write ``fig`` to ``path`` with its titles fitted (``fit_titles``) and close it."""
+    import matplotlib.pyplot as plt
+
+    fit_titles(fig)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
 def draw(runs: dict, out: str) -> list[str]:
     """Write every figure whose scenarios are in ``runs`` (name -> (scenario, verdict,
     trajectory)); returns the paths."""
-    import matplotlib.pyplot as plt
-
     paths = []
     for key, fig in build(runs).items():
         path = os.path.join(out, key + ".png")
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
+        save(fig, path, dpi=100)
         paths.append(path)
     return paths
