@@ -1,18 +1,25 @@
 """The ``morphval`` command line (the README's "Command line"): a thin layer over the API.
 
 Exit status: 0 when every check passed and every run ended ``ok``; 1 when a
-check failed, a run diverged or left its model's validity, or morphval itself
-failed (a bug, said as such); 2 on bad input, with one line naming the argument,
-its allowed range and the value received. No traceback reaches a user. With
-``--json`` stdout holds one JSON document and nothing else (no NaN or Infinity:
-null); progress and tables go to stderr in that case.
+check failed, a run diverged or left its model's validity, a law did not
+stabilize (``simulate --controller``), or morphval itself failed (a bug, said as
+such); 2 on bad input, with one line naming the argument, its allowed range and
+the value received; 130 (128 + SIGINT, as a shell reports a Ctrl-C) when
+interrupted, the partial output removed; 141 (128 + SIGPIPE, as a shell reports
+``seq 1e6 | head -1``'s writer) with nothing printed when stdout's reader has gone,
+a ``| head`` that read enough. No traceback reaches a user. With ``--json``
+stdout holds one JSON document and nothing else (no NaN or Infinity: null);
+progress and tables go to stderr in that case.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
 import re
+import select
+import signal
 import sys
 import warnings
 
@@ -21,6 +28,9 @@ from . import progress as P
 from . import systems as S
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+#: what a shell reports for a process a signal stopped: 128 + the signal's number
+EXIT_INTERRUPTED = 128 + int(signal.SIGINT)  # 130
+EXIT_CLOSED_PIPE = 128 + int(signal.SIGPIPE)  # 141
 #: the most random states per parameter set ``crosscheck`` and ``report`` take
 #: (1e4 x 5 sets x 7 systems is ~3 min)
 MAX_STATES = 10_000
@@ -246,6 +256,9 @@ def parse_initial(system: S.System, form: str, items):
 
 
 def cmd_simulate(args) -> int:
+    """``simulate``: one rollout; with a law, also its verdict (``studies.verdict``) and
+    the final distance to the goal. Exit 1 when the run did not end ok, or when a law
+    ran and did not stabilize (the law failed: a run can be valid and the law useless)."""
     import controllers
     from .sim.simulate import simulate
 
@@ -262,17 +275,83 @@ def cmd_simulate(args) -> int:
                     hold=args.hold, stages=args.stages)
     if args.out:
         traj.save(args.out)
+    judged = judge_law(traj)
     text = (f"{system.name} ({args.form}, {args.engine}, {args.variant}) "
             f"controller={traj.controller}: {traj.status}"
             + (f" at t = {traj.diverged_at:.4g} ({traj.cause})" if not traj.ok else "")
-            + (f"\n  final q = {traj.q[-1].tolist()}, q' = {traj.qd[-1].tolist()}" if len(traj.t)
-               else "")
+            + (f"\n  final state at {state_text(traj)}" if len(traj.t) else "")
+            + (f"\n  {judged['sentence']}" if judged else "")
             + (f"\n  written to {args.out}" if args.out else ""))
     doc = traj.asdict()
     for key in ("t", "q", "qd", "u"):
         doc[key] = doc[key][::every] + ([doc[key][-1]] if (len(doc[key]) - 1) % every else [])
+    doc.update({key: judged.get(key) for key in ("stabilized", "goal", "goal_distance")})
     emit(doc, args.json, text)
-    return run_verdict("simulate", traj)
+    verdict = run_verdict("simulate", traj)
+    if verdict == EXIT_OK and judged and not judged["stabilized"]:
+        print(f"morphval: simulate: {system.name} under {traj.controller} did not stabilize: "
+              f"{judged['goal_distance']:.3g} from the goal at the end", file=sys.stderr)
+        return EXIT_FAILED
+    return verdict
+
+
+def judge_law(traj) -> dict:
+    """A closed loop's verdict, the one judgement of ``studies.verdict`` in the run's own
+    coordinates (the full form's rad and m, as the scenarios; the dimensionless ones, as
+    the studies), about the law's goal: the equilibrium the growth studies and the LQR
+    hold (``controllers.lqr.equilibrium``: upright, the scaling's q0 in full form, the
+    origin otherwise). ``{}`` for a run without a law (nothing to judge)."""
+    if traj.controller is None:
+        return {}
+    from controllers.lqr import equilibrium
+    from .studies import verdict as V
+
+    goal = equilibrium(traj.system, traj.form)
+    stabilized = V.stabilized(traj.t, traj.q, goal, diverged=not traj.ok)
+    distance = float(V.error_to_goal(traj.q, goal)[-1]) if len(traj.t) else math.nan
+    window = f"within {V.SETTLE_BAND:g} of it over the last {V.SETTLE_WINDOW:.0%} of the run"
+    sentence = (f"{traj.controller} {'stabilized' if stabilized else 'did not stabilize'} "
+                f"it: at the end {distance:.3g} from the goal ({goal_text(traj, goal)}) in "
+                f"its farthest coordinate; stabilized means {window}")
+    return {"stabilized": stabilized, "goal": goal.tolist(), "goal_distance": distance,
+            "sentence": sentence}
+
+
+def form_units(traj) -> list[str]:
+    """Each coordinate's unit in the run's form: in full form the model's joint's (m for
+    a slide, rad for a hinge); in a dimensionless form an angle kept under its own name
+    stays in rad, and every other coordinate (a length over the reference length) is a
+    pure number, ''."""
+    from .output.figures import coordinate_units
+
+    behind = traj.model_system
+    units = dict(zip(behind.coordinates, coordinate_units(behind)))
+    if traj.form == "full":
+        return [units[c] for c in traj.coordinates]
+    return ["rad" if units.get(c) == "rad" else "" for c in traj.coordinates]
+
+
+def _named(names, values, units) -> str:
+    return ", ".join(f"{n} = {v + 0.0:.4g}" + (f" {u}" if u else "")  # + 0.0: no "-0"
+                     for n, v, u in zip(names, values, units))
+
+
+def state_text(traj) -> str:
+    """'t = 10 s: x = 0.0028 m, theta = 0.0031 rad; x' = ... m/s, theta' = ... rad/s' for
+    the last sample (rates per unit of t/gamma in a dimensionless form)."""
+    units = form_units(traj)
+    names = traj.coordinates
+    rates = [n + "'" for n in names]
+    if traj.form == "full":
+        rate_units = [f"{u}/s" for u in units]
+        return (f"t = {traj.t[-1]:.4g} s: {_named(names, traj.q[-1], units)}; "
+                f"{_named(rates, traj.qd[-1], rate_units)}")
+    return (f"t/gamma = {traj.t[-1]:.4g}: {_named(names, traj.q[-1], units)}; "
+            f"{_named(rates, traj.qd[-1], units)} (rates per unit t/gamma)")
+
+
+def goal_text(traj, goal) -> str:
+    return _named(traj.coordinates, goal, form_units(traj))
 
 
 def cmd_scenario(args) -> int:
@@ -413,6 +492,25 @@ def cmd_report(args) -> int:
 
 
 # ---------------------------------------------------------------------------
+class PackageVersion(argparse.Action):
+    """``--version``: the installed package's version, read from its metadata when asked
+    (not at every start), then exit 0."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS,
+                         help="print morphval's version (the installed package's) and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from importlib import metadata
+
+        try:
+            version = metadata.version("morphval")
+        except metadata.PackageNotFoundError:
+            version = "(not installed: no package metadata)"
+        print(f"morphval {version}")
+        parser.exit()
+
+
 def add_system_file(p) -> None:
     p.add_argument("--system-file", action="append", metavar="PATH.py",
                    help="load the systems (and laws) a Python file defines; repeatable")
@@ -430,6 +528,7 @@ def add_system_arguments(p, ic_help: str) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="morphval", description="Physics validation of morphing mechanical systems (MuJoCo).")
+    parser.add_argument("--version", action=PackageVersion)
     sub = parser.add_subparsers(dest="command", required=True)
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -514,6 +613,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="LQR morphing: the original's dimensionless LQR gains and MuJoCo "
                             "closed loop against the target's as R or L1 grows")
     p.add_argument("system")
+    add_system_file(p)
     p.add_argument("--family", help="growth family (arms: tip, uniform_rod)")
     p.add_argument("--values", metavar="V,V,...", help="growth values [m] (default: 3 decades)")
     p.add_argument("--out", default=None, metavar="DIR",
@@ -575,28 +675,61 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = build_parser().parse_args(argv)
     except SystemExit as exc:  # argparse's own usage errors are bad input too
         return EXIT_BAD_INPUT if exc.code else EXIT_OK
+    except BrokenPipeError as exc:  # --help or --version into a closed pipe
+        return closed_pipe(exc)
     P.set_quiet(args.quiet)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("always", E.AccuracyWarning)
             warnings.showwarning = _one_line_warning
             load_system_files(getattr(args, "system_file", None))
-            return args.func(args)
+            code = args.func(args)
+            sys.stdout.flush()  # a reader that has gone shows here, not at exit
+            return code
     except (BadInput, E.InputError) as exc:
         print(f"morphval: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("morphval: interrupted", file=sys.stderr)
-        return EXIT_FAILED
+        return EXIT_INTERRUPTED
+    except BrokenPipeError as exc:
+        return closed_pipe(exc)
     except Exception as exc:  # noqa: BLE001 - the boundary: a bug, said as one
-        print(f"morphval: internal error (a bug in morphval, please report it): "
-              f"{type(exc).__name__}: {exc}", file=sys.stderr)
-        return EXIT_FAILED
+        return internal_error(exc)
+
+
+def internal_error(exc: BaseException) -> int:
+    print(f"morphval: internal error (a bug in morphval, please report it): "
+          f"{type(exc).__name__}: {exc}", file=sys.stderr)
+    return EXIT_FAILED
+
+
+def closed_pipe(exc: BrokenPipeError) -> int:
+    """stdout's reader has gone (``morphval ... | head``): normal use, so nothing is
+    printed, and what is still buffered goes to os.devnull (Python's documented cure:
+    its flush at exit would fail again). A broken pipe of anything else is a bug."""
+    if not stdout_reader_gone():
+        return internal_error(exc)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+    return EXIT_CLOSED_PIPE
+
+
+def stdout_reader_gone() -> bool:
+    """Whether stdout is a pipe whose read end is closed (poll reports an error on its
+    write end); False for a stdout that is no file (a test's capture)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        return False
+    poller = select.poll()
+    poller.register(fd, select.POLLOUT)
+    return any(events & select.POLLERR for _, events in poller.poll(0))
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):

@@ -1,6 +1,7 @@
 """H.264 video out: output checks, an atomic writer and the frame clock."""
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 
@@ -47,12 +48,19 @@ class _VideoOut:
         self.frames += 1
 
     def __exit__(self, exc_type, *rest):
+        """Finish the file and give it its name; or, when the frames' loop failed (an
+        interrupt, a render error), discard it: the temporary file is removed, and
+        ffmpeg's own failure to close (a Ctrl-C reaches it too, and it stops mid-frame)
+        is not allowed to hide the exception that ended the loop."""
         try:
-            self.writer.__exit__(exc_type, *rest)
-        finally:
-            if exc_type is None and os.path.exists(self.tmp):
+            if exc_type is None:
+                self.writer.__exit__(None, None, None)
                 os.replace(self.tmp, self.path)
-            elif os.path.exists(self.tmp):
+            else:
+                with contextlib.suppress(Exception):
+                    self.writer.__exit__(exc_type, *rest)
+        finally:
+            if os.path.exists(self.tmp):
                 os.remove(self.tmp)
 
 
