@@ -677,12 +677,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
-    except SystemExit as exc:  # argparse's own usage errors are bad input too
-        return EXIT_BAD_INPUT if exc.code else EXIT_OK
-    except BrokenPipeError as exc:  # --help or --version into a closed pipe
-        return closed_pipe(exc)
-    P.set_quiet(args.quiet)
-    try:
+        P.set_quiet(args.quiet)
         with warnings.catch_warnings():
             warnings.simplefilter("always", E.AccuracyWarning)
             warnings.showwarning = _one_line_warning
@@ -690,6 +685,8 @@ def main(argv=None) -> int:
             code = args.func(args)
             sys.stdout.flush()  # a reader that has gone shows here, not at exit
             return code
+    except SystemExit as exc:  # argparse: --help, --version, and its usage errors (bad input)
+        return EXIT_BAD_INPUT if exc.code else EXIT_OK
     except (BadInput, E.InputError) as exc:
         print(f"morphval: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

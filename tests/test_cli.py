@@ -1,5 +1,6 @@
 """The command line: JSON contract keys, exit codes 0/1/2, one-line errors."""
 import json
+import re
 import subprocess
 import sys
 
@@ -63,9 +64,11 @@ def test_simulate_json_contract_has_every_parameter(capsys):
                        "--ic", "phi_dot=0.5", "--controller", "controlled_lagrangian",
                        "--duration", "0.2", "--json")
     doc = json.loads(out)
-    assert code == 0 and doc["status"] == "ok" and doc["diverged_at"] is None
+    # 0.2 s is a valid run (ok) far too short for the law to settle: exit 1, said as such
+    assert code == 1 and doc["status"] == "ok" and doc["diverged_at"] is None
+    assert doc["stabilized"] is False and doc["goal"] == [0.0, 0.0] and doc["goal_distance"] > 0
     assert {"system", "form", "engine", "variant", "controller", "params", "t", "q", "qd", "u",
-            "status", "diverged_at", "cause"} <= set(doc)
+            "status", "diverged_at", "cause", "stabilized", "goal", "goal_distance"} <= set(doc)
     assert doc["params"] == {"m_a": 0.44, "m_p": 0.14, "R": 3.0, "l": 0.215, "g": 9.81}
     assert doc["q"][0] == [0.0, 0.2] and doc["qd"][0] == [0.5, 0.0]
     assert doc["settings"]["law_at"] == "steps"
@@ -77,7 +80,8 @@ def test_simulate_at_the_rk4_stages_says_so_and_is_not_the_held_run(capsys):
     _, held, _ = run(capsys, *argv)
     code, out, _ = run(capsys, *argv, "--stages")
     doc, held = json.loads(out), json.loads(held)
-    assert code == 0 and doc["status"] == "ok" and doc["settings"]["law_at"] == "stages"
+    assert code == 1 and not doc["stabilized"]  # 0.5 s: ok, but not yet settled
+    assert doc["status"] == "ok" and doc["settings"]["law_at"] == "stages"
     assert doc["q"][-1] != held["q"][-1]
 
 
@@ -120,7 +124,7 @@ def test_simulate_json_names_the_law_that_ran(capsys):
     code, out, _ = run(capsys, "simulate", "rotary_pendulum", "--controller",
                        "controlled_lagrangian_predictor", "--ic", "theta=0.2",
                        "--duration", "0.05", "--json")
-    assert code == 0 and json.loads(out)["controller"] == "controlled_lagrangian_predictor"
+    assert json.loads(out)["controller"] == "controlled_lagrangian_predictor"
 
 
 def test_crosscheck_of_the_thesis_systems_loads_no_symbolic_or_drawing_library():
@@ -142,3 +146,60 @@ def test_crosscheck_of_a_system_that_does_not_morph_checks_no_morph(capsys):
 def test_unknown_system_suggests_the_closest(capsys):
     code, _, err = run(capsys, "simulate", "cartpole")
     assert code == 2 and "did you mean 'cart_pole'" in err and "Traceback" not in err
+
+
+def test_version_is_the_package_metadata(capsys):
+    from importlib import metadata
+
+    code, out, _ = run(capsys, "--version")
+    assert code == 0 and out == f"morphval {metadata.version('morphval')}\n"
+
+
+def test_simulate_names_each_coordinate_with_its_unit(capsys):
+    """The final state is named, not a bare list: full form in m, rad, m/s, rad/s; a
+    dimensionless form's lengths are pure numbers, its kept angles rad."""
+    number = r"-?[0-9.]+(e[-+][0-9]+)?"
+    code, out, err = run(capsys, "simulate", "cart_pole", "--ic", "theta=0.1", "--duration", "0.1")
+    assert code == 0, err
+    assert re.search(rf"t = 0.1 s: x = {number} m, theta = {number} rad; x' = {number} m/s, "
+                     rf"theta' = {number} rad/s", out), out
+    code, out, _ = run(capsys, "simulate", "pendubot", "--form", "dimensionless",
+                       "--ic", "q2=0.1", "--duration", "0.1")
+    assert re.search(rf"rho = {number}, q2 = {number} rad; rho' = {number}, "
+                     rf"q2' = {number} rad \(rates per unit t/gamma\)", out), out
+    assert "[" not in out  # no bare float list
+
+
+def test_simulate_without_a_law_judges_nothing(capsys):
+    code, out, _ = run(capsys, "simulate", "cart_pole", "--duration", "0.1", "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["stabilized"] is None and doc["goal_distance"] is None
+
+
+def test_simulate_says_whether_the_law_stabilized(capsys):
+    """The cart-pole's LQR from 0.3 rad settles (the verdict of studies.verdict: within
+    its band over the last fifth): exit 0, and the text says so."""
+    from morphval.studies import verdict
+
+    argv = ("simulate", "cart_pole", "--controller", "lqr", "--ic", "theta=0.3",
+            "--duration", "10")
+    code, out, _ = run(capsys, *argv, "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["stabilized"] is True
+    assert doc["goal_distance"] < verdict.SETTLE_BAND
+    assert doc["goal_distance"] == pytest.approx(max(abs(x) for x in doc["q"][-1]), rel=1e-12)
+    code, out, _ = run(capsys, *argv)
+    assert code == 0 and "lqr stabilized it" in out and "from the goal (x = 0 m, theta = 0 rad)" in out
+
+
+def test_a_broken_pipe_that_is_not_stdout_is_a_bug(capsys, monkeypatch):
+    """Only stdout's reader going away is normal use; any other broken pipe (a worker's)
+    is an internal error, exit 1, never a silent success."""
+    from morphval import cli
+
+    def broken(args):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(cli, "cmd_errata", broken)
+    code, _, err = run(capsys, "errata")
+    assert code == 1 and "internal error" in err and "BrokenPipeError" in err
