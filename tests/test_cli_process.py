@@ -1,0 +1,149 @@
+"""The command line as a process among others: a reader that closes the pipe, a Ctrl-C,
+a user's system file on every command that takes a system.
+
+Each test runs ``morphval`` in a fresh process, as a shell would. A Ctrl-C is sent as a
+terminal sends it, to the whole process group (ffmpeg and the study's workers get it too).
+"""
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+ROOT = pathlib.Path(__file__).parents[1]
+CRANE = str(ROOT / "examples" / "boom_crane.py")
+#: prints a line once the imports are done and main is about to run
+CODE = ("import sys; from morphval.cli import main; print('ready', file=sys.stderr, "
+        "flush=True); sys.exit(main(sys.argv[1:]))")
+ENV = {**os.environ, "MUJOCO_GL": "egl"}
+
+
+def start(*args, **kwargs):
+    return subprocess.Popen([sys.executable, "-c", CODE, *args], cwd=ROOT, env=ENV,
+                            start_new_session=True, **kwargs)
+
+
+def morphval(*args):
+    r = subprocess.run([sys.executable, "-c", CODE, *args], cwd=ROOT, env=ENV,
+                       capture_output=True, text=True, timeout=600)
+    return r.returncode, r.stdout, r.stderr.replace("ready\n", "", 1)
+
+
+# ---- a closed pipe ------------------------------------------------------------
+def test_simulate_into_a_reader_that_stops_early_exits_quietly():
+    """``simulate ... --json | head -c 100``: the JSON (~3 MB) is cut after 100 bytes;
+    morphval says nothing and exits 141, as a Unix tool stopped by SIGPIPE."""
+    p = start("simulate", "cart_pole", "--controller", "lqr", "--ic", "theta=0.3",
+              "--duration", "10", "--json", stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    head = p.stdout.read(100)
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=300) == 141, err
+    assert head.startswith(b"{") and err == "ready\n"
+
+
+def test_derive_into_a_closed_pipe_exits_quietly():
+    """``derive --mjcf FILE | head -0``: the reader is gone before anything is written."""
+    mjcf = ROOT / "models" / "cart_pole.xml"
+    p = start("derive", "--mjcf", str(mjcf), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=300) == 141, err
+    assert err == "ready\n"
+
+
+# ---- Ctrl-C -------------------------------------------------------------------
+def interrupt(p, after: float) -> str:
+    """Wait for the ready line and ``after`` s more, send a Ctrl-C; stderr less the ready
+    line."""
+    assert p.stderr.readline() == b"ready\n"
+    time.sleep(after)
+    os.killpg(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    return err.decode()
+
+
+def test_ctrl_c_during_a_simulation_is_interrupted(tmp_path):
+    out = tmp_path / "run.csv"
+    p = start("simulate", "cart_pole", "--controller", "lqr", "--ic", "theta=0.3",
+              "--duration", "600", "--out", str(out), stderr=subprocess.PIPE)
+    err = interrupt(p, 3.0)  # 600 s of simulated time take ~30 s or more
+    assert p.returncode == 130 and err == "morphval: interrupted\n"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_ctrl_c_during_a_study_is_interrupted(tmp_path):
+    p = start("study", "ball_arc", "--workers", "2", "--out", str(tmp_path / "study"),
+              stderr=subprocess.PIPE)
+    err = interrupt(p, 4.0)  # its seven points take ~20 s on two cores
+    assert p.returncode == 130 and err == "morphval: interrupted\n"
+    assert not (tmp_path / "study" / "ball_arc_fixed.json").exists()
+
+
+def test_ctrl_c_while_the_video_is_encoded_removes_the_partial_file(tmp_path):
+    """Today's bug: ffmpeg, interrupted too, failed to close ("Invalid buffer size"), and
+    that error, not the interrupt, reached the user as an internal error."""
+    from morphval.output import camera
+
+    if not camera.gl_available():
+        pytest.skip("no OpenGL context on this machine")
+    video = tmp_path / "cp.mp4"
+    p = start("render", "cart_pole", "--ic", "theta=0.3", "--duration", "60", "-o", str(video),
+              stderr=subprocess.PIPE)
+    assert p.stderr.readline() == b"ready\n"
+    deadline = time.time() + 240
+    while not list(tmp_path.glob("cp.partial-*.mp4")) and time.time() < deadline:
+        time.sleep(0.05)
+    assert list(tmp_path.glob("cp.partial-*.mp4")), "the encoding never started"
+    time.sleep(1.0)  # frames are being written: 60 s of video is 1800 frames
+    os.killpg(p.pid, signal.SIGINT)
+    err = p.communicate(timeout=120)[1].decode()
+    assert p.returncode == 130 and err == "morphval: interrupted\n"
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---- a user's system file -----------------------------------------------------
+def test_lqr_takes_a_system_file():
+    """The boom crane's LQR gains tend to its gantry crane's (refused as an unknown
+    option before): the gain distance falls tenfold per decade of L (order 1)."""
+    code, out, err = morphval("lqr", "boom_crane", "--system-file", CRANE,
+                              "--values", "20,2000", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["system"] == "boom_crane" and doc["target"] == "gantry_crane"
+    near, far = (p["gain_distance"] for p in doc["points"])
+    assert 50 < near / far < 200  # order 1 over two decades: 100 (measured 109)
+
+
+def test_basin_takes_a_system_file(tmp_path):
+    code, out, err = morphval("basin", "boom_crane", "--system-file", CRANE, "--controller",
+                              "lqr", "--values", "20", "--grid", "2", "--horizon", "2",
+                              "--out", str(tmp_path), "--json")
+    assert code in (0, 1), err  # a 2 t/gamma horizon may settle nothing: a result
+    doc = json.loads(out)
+    assert doc["system"] == "boom_crane" and doc["target"] == "gantry_crane"
+    assert (tmp_path / "boom_crane_held_mass_basin.json").exists()
+
+
+@pytest.mark.parametrize("command", ["scenario", "errata", "report"])
+def test_commands_that_take_no_system_refuse_a_system_file(command):
+    """The scenarios, the errata and the report are the thesis's own (a user's file
+    defines systems, not thesis claims): the option is unknown there, exit 2."""
+    code, out, err = morphval(command, "--system-file", CRANE)
+    assert code == 2 and out == "" and "unrecognized arguments: --system-file" in err
+
+
+def test_simulate_judges_a_user_systems_law():
+    """A valid run (ok) is not a law that worked: 0.5 s is a fraction of the 2 m cable's
+    2.8 s swing, too short for the load to settle from 0.3 rad, so "did not stabilize",
+    exit 1, with the distance to the goal in the JSON."""
+    code, out, err = morphval("simulate", "boom_crane", "--system-file", CRANE, "--controller",
+                              "lqr", "--ic", "q2=0.3", "--duration", "0.5", "--json")
+    doc = json.loads(out)
+    assert code == 1 and doc["status"] == "ok" and doc["stabilized"] is False
+    assert doc["goal_distance"] > 0.02 and len(doc["goal"]) == 2
+    assert "boom_crane under lqr did not stabilize" in err
