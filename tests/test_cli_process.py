@@ -77,11 +77,21 @@ def test_ctrl_c_during_a_simulation_is_interrupted(tmp_path):
 
 
 def test_ctrl_c_during_a_study_is_interrupted(tmp_path):
-    p = start("study", "ball_arc", "--workers", "2", "--out", str(tmp_path / "study"),
+    """Sent once the first of 24 points is saved (~1 s each on two workers): exit 130, one
+    line, no worker's traceback, no study document, the finished points kept."""
+    out = tmp_path / "study"
+    values = ",".join(f"{0.2 * 1.4 ** k:.6g}" for k in range(24))
+    p = start("study", "ball_arc", "--values", values, "--workers", "2", "--out", str(out),
               stderr=subprocess.PIPE)
-    err = interrupt(p, 4.0)  # its seven points take ~20 s on two cores
+    assert p.stderr.readline() == b"ready\n"
+    deadline = time.time() + 240
+    while not list(out.glob("points/*.json")) and time.time() < deadline:
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGINT)
+    err = p.communicate(timeout=120)[1].decode()
     assert p.returncode == 130 and err == "morphval: interrupted\n"
-    assert not (tmp_path / "study" / "ball_arc_fixed.json").exists()
+    assert not (out / "ball_arc_fixed.json").exists()
+    assert 1 <= len(list(out.glob("points/*.json"))) < 24
 
 
 def test_ctrl_c_while_the_video_is_encoded_removes_the_partial_file(tmp_path):

@@ -393,8 +393,11 @@ def _watch_parent(parent: int) -> None:
 
 def _worker_init(parent: int, lock_fd: int | None, lock_id: tuple | None) -> None:
     """A worker's start: die with the study's process (the kernel's parent-death signal
-    on Linux, and a thread watching the parent's pid), and drop the inherited descriptor
-    of the folder's lock, so that only the study itself holds it."""
+    on Linux, and a thread watching the parent's pid), leave a Ctrl-C to it (the
+    terminal sends SIGINT to every worker too: the study cancels the points not begun,
+    the running ones finish and are saved, and no worker prints a traceback), and drop
+    the inherited descriptor of the folder's lock, so that only the study itself holds it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
             ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
