@@ -14,6 +14,7 @@ progress and tables go to stderr in that case.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -99,6 +100,19 @@ def load_system_files(paths) -> None:
             raise BadInput(f"--system-file {path}: {type(exc).__name__}: {exc}") from None
 
 
+@contextlib.contextmanager
+def whole_or_none(path: str):
+    """The file ``path`` as the block writes it, or none when the block fails midway (a
+    Ctrl-C while a long CSV is written): never a partial file. Paths are checked before
+    any work (``errors.output_file``), so a failure here is one in the middle of writing."""
+    try:
+        yield
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(path)
+        raise
+
+
 def emit(doc, as_json: bool, text: str) -> None:
     if as_json:
         print(json.dumps(E.jsonable(doc), indent=1, allow_nan=False))
@@ -134,7 +148,7 @@ def cmd_model(args) -> int:
     compile_model(root)  # a model that does not compile is never written
     xml = root.to_xml_string()
     if args.output:
-        with open(args.output, "w") as f:
+        with whole_or_none(args.output), open(args.output, "w") as f:
             f.write(xml)
         progress(f"wrote {args.output} ({system.name}, {args.variant})")
     else:
@@ -274,7 +288,8 @@ def cmd_simulate(args) -> int:
                     controller=controller, q0=q0, qd0=qd0, duration=args.duration,
                     hold=args.hold, stages=args.stages)
     if args.out:
-        traj.save(args.out)
+        with whole_or_none(args.out):
+            traj.save(args.out)
     judged = judge_law(traj)
     text = (f"{system.name} ({args.form}, {args.engine}, {args.variant}) "
             f"controller={traj.controller}: {traj.status}"

@@ -76,6 +76,25 @@ def test_ctrl_c_during_a_simulation_is_interrupted(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_ctrl_c_while_a_trajectory_is_written_leaves_no_partial_file(tmp_path):
+    """60 s at MuJoCo's 1 ms step is a 6 MB CSV of 60,001 rows (~1 s to write): sent as
+    soon as the file appears, the Ctrl-C lands mid-write, and the file goes with it."""
+    out = tmp_path / "run.csv"
+    p = start("simulate", "cart_pole", "--ic", "theta=0.1", "--duration", "60", "--out",
+              str(out), stderr=subprocess.PIPE)
+    assert p.stderr.readline() == b"ready\n"
+    deadline = time.time() + 300
+    while not out.exists() and time.time() < deadline:
+        time.sleep(0.005)
+    assert out.exists(), "the trajectory was never written"
+    os.killpg(p.pid, signal.SIGINT)
+    err = p.communicate(timeout=120)[1].decode()
+    if p.returncode == 0:
+        pytest.skip("the write finished before the Ctrl-C landed")
+    assert p.returncode == 130 and err == "morphval: interrupted\n"
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_ctrl_c_during_a_study_is_interrupted(tmp_path):
     """Sent once the first of 24 points is saved (~1 s each on two workers): exit 130, one
     line, no worker's traceback, no study document, the finished points kept."""
