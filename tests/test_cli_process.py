@@ -148,6 +148,7 @@ def test_lqr_takes_a_system_file():
     assert 50 < near / far < 200  # order 1 over two decades: 100 (measured 109)
 
 
+@pytest.mark.slow  # ~30 s, and basin took the file before: a guard, not a new capability
 def test_basin_takes_a_system_file(tmp_path):
     code, out, err = morphval("basin", "boom_crane", "--system-file", CRANE, "--controller",
                               "lqr", "--values", "20", "--grid", "2", "--horizon", "2",
