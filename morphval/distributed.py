@@ -26,11 +26,22 @@ What it relies on and guarantees:
 * A scheduler that does not answer within ``CONNECT_TIMEOUT`` (a wrong address, a port
   nothing listens on, a service that is not Dask's) and a missing Dask are an
   ``errors.InputError`` naming ``scheduler``.
+* Systems loaded from a file (``systems.load_file``, ``--system-file``) work too:
+  ``map_jobs(..., systems=(cls,))`` ships the source of the file that defines ``cls``
+  (and its target's, where that is a file's) with every task, and a worker loads it
+  under the file's own name before the task's first job there (``load_shipped``; once
+  per worker process and source). A worker needs no copy of the file, and a worker
+  started mid-sweep (or one replacing a lost one) gets it with its first task. A file
+  that imports a module of its own beside it needs that module on the workers too.
 """
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import hashlib
+import os
+import sys
+import tempfile
 from concurrent.futures import ThreadPoolExecutor
 
 from .errors import InputError
@@ -43,17 +54,68 @@ LOCAL = "local"
 CONNECT_TIMEOUT = 3.0
 
 
-def check(scheduler, cls) -> None:
-    """An InputError unless ``scheduler`` is an address (or ``"local"``) and the system
-    class ``cls`` and its target are the package's (workers know only those)."""
+def check(scheduler) -> None:
+    """An InputError unless ``scheduler`` is an address (or ``"local"``)."""
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise InputError("scheduler", f"must be a Dask scheduler's address "
                                       f"(tcp://host:8786) or 'local', got {scheduler!r}")
-    foreign = [c.name for c in (cls, cls.target) if not c.__module__.startswith("morphval.")]
-    if foreign:
-        raise InputError("scheduler", f"Dask workers know only the package's systems, not "
-                                      f"{foreign[0]!r} (loaded from a file): run it "
-                                      f"without a scheduler")
+
+
+def shipped_sources(systems) -> tuple:
+    """(file name, source) of each file that defines one of the System classes
+    ``systems`` or their targets, where that is not the package itself (a package system
+    the workers know already), targets first."""
+    sources = []
+    for cls in systems:
+        for c in (cls.target, cls):
+            if c is None or c.__module__.split(".")[0] == "morphval":
+                continue
+            path = sys.modules[c.__module__].__file__
+            with open(path, encoding="utf-8") as f:
+                item = (os.path.basename(path), f.read())
+            if item not in sources:
+                sources.append(item)
+    return tuple(sources)
+
+
+#: the hashes of the sources this process has loaded (``load_shipped``)
+_LOADED: set = set()
+
+
+def load_shipped(sources) -> None:
+    """Load each shipped ``(file name, source)`` here, once per process: written under its
+    own name to a folder of its own and read by ``systems.load_file``, which registers its
+    systems under the module name they have where the sweep runs. A process that already
+    has the file's module from that very source (the sweep's own) loads nothing."""
+    from .systems import load_file
+
+    for name, source in sources:
+        key = hashlib.sha256(f"{name}\0{source}".encode()).hexdigest()
+        if key in _LOADED or _already_loaded(name, source):
+            _LOADED.add(key)
+            continue
+        folder = os.path.join(tempfile.gettempdir(), f"morphval-shipped-{key[:16]}")
+        os.makedirs(folder, exist_ok=True)
+        path = os.path.join(folder, name)
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(source)
+        load_file(path)
+        _LOADED.add(key)
+
+
+def _already_loaded(name: str, source: str) -> bool:
+    module = sys.modules.get("morphval_user_" + os.path.splitext(name)[0])
+    path = getattr(module, "__file__", None)
+    if path is None or not os.path.isfile(path):
+        return False
+    with open(path, encoding="utf-8") as f:
+        return f.read() == source
+
+
+def _run_shipped(function, sources, job):
+    """A task: ``function(job)`` once the shipped ``sources`` are loaded on this worker."""
+    load_shipped(sources)
+    return function(job)
 
 
 def _dask():
@@ -105,15 +167,18 @@ def _client(scheduler: str):
             yield client
 
 
-def map_jobs(function, jobs, scheduler: str, on_done) -> None:
+def map_jobs(function, jobs, scheduler: str, on_done, systems=()) -> None:
     """Run ``function(job)`` for each of ``jobs`` on the Dask cluster at ``scheduler``
     (an address or ``"local"``) and call ``on_done(job, result)`` here as each finishes
-    (see the module docstring); no jobs: nothing is started."""
+    (see the module docstring); ``systems``: the System classes the jobs use, whose files
+    are shipped where they are not the package's. No jobs: nothing is started."""
     jobs = list(jobs)
     if not jobs:
         return
+    sources = shipped_sources(systems)
     with _client(scheduler) as client:
-        futures = {client.submit(function, job, pure=False): job for job in jobs}
+        futures = {client.submit(_run_shipped, function, sources, job, pure=False): job
+                   for job in jobs}
         for future in _dask().as_completed(futures, loop=client.loop):
             job = futures.pop(future)
             result = future.result()

@@ -297,8 +297,7 @@ def run_studies(out: str, log) -> list[dict]:
         doc = study.study(name, out=os.path.join(out, "studies"))
         study.plot(doc, os.path.join(out, f"study_{name}.png"))
         docs.append(doc)
-        log(f"  {name}: fitted order {doc['fitted_order']:.3f} (vector field "
-            f"{doc['expected_order']}), large enough {doc['large_enough']}")
+        log(f"  {name}: {study.order_sentence(doc)}; {study.large_enough_sentence(doc)}")
     return docs
 
 

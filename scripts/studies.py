@@ -14,5 +14,5 @@ for name in morphing():
     for family in SYSTEMS[name].family_names():
         doc = study.study(name, family=family, out=out, progress=print)
         study.plot(doc, os.path.join(out, f"{name}_{family}.png"))
-        print(f"{name} ({family}): order {doc['fitted_order']:.3f} (vector field "
-              f"{doc['expected_order']}), large enough: {doc['large_enough']}")
+        print(f"{name} ({family}): {study.order_sentence(doc)}; "
+              f"{study.large_enough_sentence(doc)}")

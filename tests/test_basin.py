@@ -113,8 +113,9 @@ def test_distance_and_order():
     assert B.distance(a, np.array([[True, False], [False, False]])) == pytest.approx(0.5)
     assert B.distance(["ss", "dd"], ["sd", "oo"]) == pytest.approx(0.5)
     points = [{"value": v, "distance_to_target": 3.0 * v ** -2} for v in (10.0, 100.0, 1000.0)]
-    assert B.fitted_order(points) == pytest.approx(2.0)
-    assert B.fitted_order(points[:1] + [{"value": 50.0, "distance_to_target": 0.0}]) is None
+    assert B.fitted_order(points).order == pytest.approx(2.0)
+    none = B.fitted_order(points[:1] + [{"value": 50.0, "distance_to_target": 0.0}])
+    assert none.order is None and "1 of 2 values with distance > 0" in none.reason
 
 
 def test_plot_and_table(rotary, tmp_path):

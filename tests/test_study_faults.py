@@ -108,11 +108,11 @@ def test_sigkill_mid_sweep_leaves_no_orphans_and_resumes_bitwise(tmp_path):
 def test_without_the_kernel_signal_a_worker_still_dies_with_its_parent():
     """The fallback: a worker's thread watching its parent's pid (no PR_SET_PDEATHSIG)."""
     code = ("import os, threading, time\n"
-            "from morphval.studies import study as s\n"
+            "from morphval.studies import pool as s\n"
             "parent = os.getpid()\n"
             "pid = os.fork()\n"
             "if pid == 0:\n"
-            "    threading.Thread(target=s._watch_parent, args=(parent,), daemon=True).start()\n"
+            "    threading.Thread(target=s.watch_parent, args=(parent,), daemon=True).start()\n"
             "    time.sleep(30)\n"
             "    os._exit(3)\n"
             "print(pid, flush=True)\n"

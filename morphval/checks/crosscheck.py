@@ -158,8 +158,10 @@ def table(doc: dict) -> str:
         w = max(len(p) for p in pairs) + 2
         lines += ["", f"{'morph':<{w}}{'family':<13}{'engine':<10}{'order':>7}{'expected':>10}  result"]
         for pair, m in zip(pairs, doc["morphs"]):
-            lines.append(f"{pair:<{w}}{m['family']:<13}{m['engine']:<10}{m['order']:>7.3f}"
-                         f"{m['expected_order']:>10}  {'pass' if m['passed'] else 'FAIL'}")
+            order = "-" if m["order"] is None else f"{m['order']:.3f}"
+            lines.append(f"{pair:<{w}}{m['family']:<13}{m['engine']:<10}{order:>7}"
+                         f"{m['expected_order']:>10}  {'pass' if m['passed'] else 'FAIL'}"
+                         + (f" ({m['order_reason']})" if m["order_reason"] else ""))
     lines.append("")
     lines.append("ALL CHECKS PASSED" if doc["passed"] else "SOME CHECKS FAILED")
     return "\n".join(lines)

@@ -7,13 +7,15 @@ input, matched through the target's coordinates (q_original = D q_target, D =
 diag(target_signs); accelerations map the same way). The error at P is the
 largest difference of the dimensionless accelerations over the states; the
 convergence order p is minus the least-squares slope of log error against
-log P. Both systems are evaluated either from the analytic dimensionless
+log P (``fit_order``: none, with the reason, from fewer than three distinct values or
+values spanning less than a decade; no order fails the check). Both systems are evaluated either from the analytic dimensionless
 forms (``engine="analytic"``) or from their MuJoCo models, with the states
 mapped back to dimensional ones (``engine="mujoco"``).
 """
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -29,6 +31,10 @@ DEFAULT_POINTS = 7
 #: point by ~1/10 of the leading one); 0.1 leaves a five-fold margin and still
 #: tells order 1 from order 2.
 ORDER_TOLERANCE = 0.1
+#: an order is fitted only over values spanning at least this factor (one decade) ...
+DECADE = 10.0
+#: ... and at least this many distinct values (two points always lie on a line)
+LEAST_VALUES = 3
 
 
 @dataclass
@@ -40,9 +46,11 @@ class MorphResult:
     engine: str
     values: list = field(default_factory=list)
     errors: list = field(default_factory=list)
-    order: float = float("nan")
+    order: float | None = None
     expected_order: int = 0
     passed: bool = False
+    #: why ``order`` is None (``fit_order``); None where it was fitted
+    order_reason: str | None = None
 
     def asdict(self):
         return asdict(self)
@@ -88,10 +96,41 @@ def vector_field_error(original: System, target, states, engine: str) -> float:
     return float(np.max(np.abs(a_orig - f_target(q, qd, u))))
 
 
-def fit_order(values, errors) -> float:
-    """p in error ~ P^-p: minus the least-squares log-log slope."""
+class Order(NamedTuple):
+    """A fitted order, or None with the reason it cannot be trusted."""
+
+    order: float | None
+    reason: str | None
+
+
+def fit_order(values, errors, *, span: float = DECADE) -> Order:
+    """p in error ~ P^-p, minus the least-squares log-log slope: the one fit of every
+    order the package reports. No order (None, with the reason) from fewer than
+    ``LEAST_VALUES`` distinct values, from values spanning less than ``span`` (default one
+    decade: over 1 to 1.0000000000001 any rounding is a slope), or where an error is not
+    positive and finite (no logarithm)."""
+    values, errors = [float(v) for v in values], [float(e) for e in errors]
+    bad = next(((v, e) for v, e in zip(values, errors) if not (np.isfinite(e) and e > 0)), None)
+    if bad is not None:
+        return Order(None, f"the error at {bad[0]:.6g} is {bad[1]!r}, not positive and "
+                           f"finite: it has no logarithm")
+    distinct = sorted(set(values))
+    if len(distinct) < LEAST_VALUES:
+        return Order(None, f"{len(distinct)} distinct value{'s' * (len(distinct) != 1)} "
+                           f"({', '.join(f'{v:.15g}' for v in distinct) or 'none'}): an order "
+                           f"needs at least {LEAST_VALUES}")
+    if distinct[-1] < span * distinct[0]:
+        return Order(None, f"the values span {distinct[0]:.6g} to {distinct[-1]:.6g}, a "
+                           f"factor of {distinct[-1] / distinct[0]:.6g}: an order needs a "
+                           f"factor of at least {span:g}")
     slope = np.polyfit(np.log(values), np.log(errors), 1)[0]
-    return float(-slope)
+    return Order(float(-slope), None)
+
+
+def order_passed(order: float | None, expected: int, tolerance: float) -> bool:
+    """Whether a fitted ``order`` is within ``tolerance`` of the ``expected`` one; no
+    order (``fit_order``'s None) never passes."""
+    return order is not None and abs(order - expected) <= tolerance
 
 
 def convergence(name: str, *, family: str | None = None, values=None, engine: str = "analytic",
@@ -108,7 +147,9 @@ def convergence(name: str, *, family: str | None = None, values=None, engine: st
     f_target = _accelerations(target, engine)
     errors = [vector_field_error(system.grow(v, growth.name), f_target, samples, engine)
               for v in values]
-    order = fit_order(values, errors)
+    fit = fit_order(values, errors)
     return MorphResult(name, cls.target.name, cls.growth_parameter, growth.name, engine,
-                       [float(v) for v in values], errors, order, growth.expected_order,
-                       bool(abs(order - growth.expected_order) <= ORDER_TOLERANCE))
+                       [float(v) for v in values], errors, fit.order, growth.expected_order,
+                       order_passed(fit.order, growth.expected_order, ORDER_TOLERANCE),
+                       fit.reason)
+

@@ -17,7 +17,8 @@ system's default law from its ``closed_loop_state`` (full form) this measures
   smooth law (11-16x from 4 to 2 ms, measured) and slower for the two-link's, which
   saturates; at 1 ms it meets the ODE's own accuracy (~1e-11), so no order is fitted to it;
 * ``status``: ``ok`` only when every run ended ok (else the first other status, the
-  order None and the check failed: differences over a truncated run prove nothing).
+  order None and the check failed: differences over a truncated run prove nothing);
+  ``order_reason`` says why the order is None (``morph.fit_order``'s reason, or the status).
 """
 from __future__ import annotations
 
@@ -25,10 +26,14 @@ import numpy as np
 
 from ..sim.simulate import simulate
 from ..systems import lookup
-from .morph import fit_order
+from .morph import Order, fit_order
 
 #: the holds compared, s (MuJoCo's step, and two coarser)
 HOLDS = (4e-3, 2e-3, 1e-3)
+#: the least span of the holds an order is fitted over (``morph.fit_order``'s ``span``):
+#: the designed holds span a factor of 4 (1 to 4 ms), not a decade; over them a zero-order
+#: hold's first-order lag fits 1.002 (test_sampled), so a factor of 4 is the bar here
+HOLD_SPAN = 4.0
 #: the output interval of the compared runs, s (every held interval's end)
 SAMPLE = 1e-3
 #: MuJoCo and the held ODE are one sampled-data system, and MuJoCo with the law at its
@@ -63,11 +68,12 @@ def sampled_data(name: str, *, duration: float = 10.0, holds=HOLDS) -> dict:
                     sample=holds[-1], hold=holds[-1])
     statuses += [r.status for r in (continuous, mujoco, held)] + [p["status"] for p in points]
     status = next((s for s in statuses if s != "ok"), "ok")
+    fit = (fit_order([p["hold"] for p in points], [p["continuous_vs_held"] for p in points],
+                     span=HOLD_SPAN) if status == "ok"
+           else Order(None, f"a run ended {status}: a truncated run's differences prove nothing"))
     return {"system": name, "law": law.name, "duration": duration, "points": points,
             "status": status, "mujoco_vs_held": _difference(mujoco, held),
-            "order": -fit_order([p["hold"] for p in points],
-                                [p["continuous_vs_held"] for p in points])
-            if status == "ok" else None}
+            "order": None if fit.order is None else -fit.order, "order_reason": fit.reason}
 
 
 def _difference(a, b) -> float:
@@ -112,7 +118,7 @@ def table(doc: dict) -> str:
     for d in doc["sampled_data"]:
         held = ", ".join(f"{p['continuous_vs_held']:.2e}" for p in d["points"])
         stages = ", ".join(f"{p['mujoco_stages_vs_continuous']:.1e}" for p in d["points"])
-        order = f"{d['order']:.2f}" if d["order"] is not None else f"- ({d['status']})"
+        order = f"{d['order']:.2f}" if d["order"] is not None else f"- ({d['order_reason']})"
         lines.append(f"{d['system']:<18}{d['law']:<24}{d['mujoco_vs_held']:>15.1e}  {held}"
                      f"   {order:<7} {stages}")
     lines.append(f"(MuJoCo against the held ODE, and at its RK4 stages and 1 ms against the "

@@ -18,9 +18,9 @@ the distance to the target's basin, **1 - IoU** = 1 - |A & B| / |A | B| of the
 stabilized sets A (the original's) and B (the target's) on the common grid: 0 for the
 same set, 1 for disjoint sets or one empty beside one that is not; two empty sets agree
 (0). ``fitted_order`` is ``morph.fit_order`` of the distance against P over the values
-whose distance is > 0 (None with fewer than two: a basin equal to the target's has no
-order to fit). A basin's map is kept as text, one string per grid row (the angle, lowest
-first), one character per state (the position, lowest first): ``LEGEND``.
+whose distance is > 0 (null, with ``order_reason``, where no order can be trusted: a
+basin equal to the target's has no order to fit). A basin's map is kept as text, one
+string per grid row (the angle, lowest first), one character per state (the position, lowest first): ``LEGEND``.
 
 Mirroring: a mirror-symmetric mechanism under a law odd about the upright goal has an odd
 closed loop, f(-x) = -f(x), and (-q, -q') runs as the mirror image of (q, q') with the
@@ -96,8 +96,8 @@ from ..errors import InputError, choice, integer, jsonable, output_dir, real
 from ..sim import batch
 from ..sim.simulate import STATE_LIMIT
 from ..systems import SYSTEMS, lookup, morphing
-from . import pair
-from .study import _check_values
+from . import pair, store
+from .study import check_values
 from .. import distributed
 
 #: one character per initial state in a basin's map (a JSON string per grid row)
@@ -283,13 +283,14 @@ def distance(a, b) -> float:
     return 0.0 if union == 0 else 1.0 - np.count_nonzero(a & b) / union
 
 
-def fitted_order(points) -> float | None:
-    """morph.fit_order over the points with distance > 0; None with fewer than two."""
+def fitted_order(points) -> morph.Order:
+    """morph.fit_order over the points with distance > 0."""
     good = [p for p in points if p["distance_to_target"] > 0]
-    if len(good) < 2 or len({p["value"] for p in good}) < 2:
-        return None
-    order = morph.fit_order([p["value"] for p in good], [p["distance_to_target"] for p in good])
-    return 0.0 if abs(order) < 1e-12 else order    # equal distances: 0, not -0.000
+    fit = morph.fit_order([p["value"] for p in good], [p["distance_to_target"] for p in good])
+    if fit.order is None:
+        return morph.Order(None, f"{fit.reason} (over the {len(good)} of {len(points)} values "
+                                 f"with distance > 0)")
+    return morph.Order(0.0 if abs(fit.order) < 1e-12 else fit.order, None)  # not -0.000
 
 
 # ---- arguments --------------------------------------------------------------
@@ -371,7 +372,7 @@ def basin(system: str, *, values=None, grid: int | None = None, controller: str 
     d = defaults(system)
     if values is None:
         values = list(base.reference() * np.logspace(*d.decades, DEFAULT_VALUES))
-    values = _check_values("values", values, base, spec.family, least=1)
+    values = check_values("values", values, base, spec.family, least=1)
     if out is not None:
         out = output_dir("out", out)
     if progress is not None and not callable(progress):
@@ -379,7 +380,7 @@ def basin(system: str, *, values=None, grid: int | None = None, controller: str 
                                      f"got {progress!r}")
     cls = lookup(system)
     if scheduler is not None:
-        distributed.check(scheduler, cls)
+        distributed.check(scheduler)
     say = progress or progress_bars.note
     name, unit = cls.growth_parameter, _unit(cls)
     results = {}
@@ -398,7 +399,7 @@ def basin(system: str, *, values=None, grid: int | None = None, controller: str 
             say(text + f" ({result['seconds']:.1f} s)")
 
         if scheduler is not None:
-            distributed.map_jobs(_job, jobs, scheduler, done)
+            distributed.map_jobs(_job, jobs, scheduler, done, systems=[cls])
         else:
             for job in jobs:
                 done(job, _job(job))
@@ -406,9 +407,7 @@ def basin(system: str, *, values=None, grid: int | None = None, controller: str 
     if out is not None:
         os.makedirs(out, exist_ok=True)
         stem = os.path.join(out, f"{spec.system}_{spec.family}_basin")
-        from .study import _write_atomic
-
-        _write_atomic(stem + ".json", doc)
+        store.write_json_atomic(stem + ".json", doc)
         plot(doc, stem + ".png")
     return doc
 
@@ -427,6 +426,7 @@ def summarize(spec: BasinSpec, base, values, results: dict, seconds: float) -> d
         points.append({k: r[k] for k in POINT_KEYS})
     coords = cls.target.dimensionless_coordinates
     dt = spec.timestep if spec.timestep is not None else _model_timestep(base)
+    order = fitted_order(points)
     doc = {"system": spec.system, "target": cls.target.name, "controller": spec.controller,
            "family": spec.family, "parameter": cls.growth_parameter,
            "parameter_unit": _unit(cls), "reference_length": base.reference(),
@@ -440,7 +440,7 @@ def summarize(spec: BasinSpec, base, values, results: dict, seconds: float) -> d
            "target_ok_fraction": target["ok_fraction"], "target_causes": target["causes"],
            "target_basin": target["basin"], "target_seconds": target["seconds"],
            "target_mirrored": target["mirrored"],
-           "fitted_order": fitted_order(points), "seconds": seconds}
+           "fitted_order": order.order, "order_reason": order.reason, "seconds": seconds}
     return jsonable(doc)
 
 
@@ -511,6 +511,6 @@ def table(doc: dict) -> str:
     lines.append(f"{'target':>12}{100 * doc['target_fraction']:>11.1f}%"
                  f"{100 * doc['target_ok_fraction']:>9.1f}%")
     order = doc["fitted_order"]
-    lines.append("fitted order of 1 - IoU: " + ("- (fewer than two values with distance > 0)"
+    lines.append("fitted order of 1 - IoU: " + (f"- ({doc['order_reason']})"
                                                 if order is None else f"{order:.3f}"))
     return "\n".join(lines)

@@ -151,10 +151,15 @@ def _point(value: float, design: dict, K_t, start, horizon: float) -> dict:
 
 
 def _order(values, distances, scale: float):
-    """(fitted order or None, exact): the fit over the distances above rounding."""
+    """(``morph.fit_order`` over the distances above rounding, exact): exact where none is
+    above it (then no order: there is no distance to fit)."""
     above = [(v, d) for v, d in zip(values, distances) if d > EXACT_RTOL * scale]
-    order = morph.fit_order(*zip(*above)) if len(above) >= 2 else None
-    return order, not above
+    if not above:
+        return morph.Order(None, "exact: the distance is within rounding at every value"), True
+    fit = morph.fit_order(*zip(*above))
+    reason = fit.reason and (f"{fit.reason} (over the {len(above)} of {len(values)} values "
+                             f"whose distance is above rounding)")
+    return morph.Order(fit.order, reason), False
 
 
 def _check(system, family, values, weights, progress):
@@ -184,9 +189,10 @@ def lqr(system: str, *, values=None, family=None, weights=None, progress=None) -
     ``inputs`` (the gains' columns and rows), ``q0``, ``qd0``, ``horizon`` (t/gamma),
     ``target_gains``, ``points`` (``value``, ``gains``, ``gain_distance``,
     ``relative_gain_distance``, ``linearization_distance``, ``stabilized``, ``status``,
-    ``cause``), ``fitted_order`` (null where ``exact`` or under two values above
-    rounding), ``exact``,
-    ``linearization_order``, ``stabilized_everywhere`` and ``linearization_agreement``
+    ``cause``), ``fitted_order`` (``morph.fit_order``; null where ``exact`` or where no order
+    can be trusted, with ``order_reason`` saying why), ``exact``,
+    ``linearization_order`` (and its ``linearization_order_reason``),
+    ``stabilized_everywhere`` and ``linearization_agreement``
     (of the base: ``A``, ``B``, ``tolerance``, ``passed``)."""
     base, family, values, weights = _check(system, family, values, weights, progress)
     A_t, B_t = law_lqr.linearize(base, "morphed", family)
@@ -214,8 +220,10 @@ def lqr(system: str, *, values=None, family=None, weights=None, progress=None) -
             "state": list(coords) + [f"{c}_dot" for c in coords],
             "inputs": list(base.form_inputs("morphed")),
             "q0": list(start[0]), "qd0": list(start[1]), "horizon": horizon,
-            "target_gains": K_t.tolist(), "points": points, "fitted_order": order,
-            "exact": exact, "linearization_order": lin_order,
+            "target_gains": K_t.tolist(), "points": points, "fitted_order": order.order,
+            "order_reason": order.reason, "exact": exact,
+            "linearization_order": lin_order.order,
+            "linearization_order_reason": lin_order.reason,
             "stabilized_everywhere": all(p["stabilized"] for p in points),
             "linearization_agreement": linearization_agreement(base)}
 
@@ -230,7 +238,8 @@ def _order_text(doc: dict) -> str:
     if doc["exact"]:
         return "exact: the gains are the target's at every value (to rounding)"
     order = doc["fitted_order"]
-    return f"fitted gain order {'-' if order is None else f'{order:.3f}'}"
+    return ("fitted gain order " + (f"{order:.3f}" if order is not None
+                                    else f"- ({doc['order_reason']})"))
 
 
 # ---- reading it -----------------------------------------------------------------
@@ -249,7 +258,9 @@ def table(doc: dict) -> str:
                                              if p["status"] != "ok" else ""))
     lin_order = doc["linearization_order"]
     lines += [f"{_order_text(doc)}; linearization order "
-              f"{'exact' if lin_order is None else f'{lin_order:.3f}'}; vector-field order "
+              + (f"{lin_order:.3f}" if lin_order is not None
+                 else f"- ({doc['linearization_order_reason']})")
+              + "; vector-field order "
               f"{doc['expected_order']}",
               f"closed loop (MuJoCo, {doc['horizon']:.4g} t/gamma from q0 = {doc['q0']}): "
               f"stabilized at {sum(p['stabilized'] for p in doc['points'])}/"

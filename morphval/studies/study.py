@@ -27,7 +27,10 @@ dimensionless time t/gamma of the last sample kept) and the cause;
 diverging does not stop the other.
 
 The open-loop errors' log-log slope is the study's fitted order, checked
-against the vector-field order (``morph``). "Large enough" (the thesis's open
+against the vector-field order within ``ORDER_TOLERANCE`` (``order_passed``). It is
+``morph.fit_order``'s: null, with ``order_reason``, where fewer than three distinct
+values have an open-loop error or they span less than a decade, and a null order
+fails the check. "Large enough" (the thesis's open
 question in section 7.2) is the smallest sampled P such that P *and every
 larger sampled value* have an open-loop error below the tolerance (a value
 that passes followed by one that fails is not large enough); ``bound`` says
@@ -36,21 +39,20 @@ passes (the answer is <= it), ``"between_values"`` when the value before it
 fails (the answer lies between the two), ``"not_reached"`` (value None) when
 the largest value fails or diverges.
 
-Robustness: every finished point is written at once, atomically (a temporary
-file, fsynced, renamed over, the folder fsynced), to ``<out>/points/``, under
-a name holding the hash of the study's settings and the hash of the value's
-exact ``float.hex``; a study restarted with the same settings skips the
-points on disk, so an interrupted study loses nothing, and removes the
-temporary files a kill left in ``points/``. A point file that cannot be read
-or does not hold a point of this value (a kill mid-write, a hand edit) is
-recomputed with a ``DamagedPointWarning`` naming it. The output folder is
-locked (``flock`` on ``<out>/.lock``) for the whole study: a second study on
-the same folder waits for the first and then reuses its points (it shares no
-work while the first runs). Points run on ``workers`` processes (default:
-two, at most the machine's cores); each worker dies with the study's process
-(``PR_SET_PDEATHSIG`` on Linux, and a watch on its parent's pid elsewhere or
-if that fails), so a study killed with SIGKILL leaves no orphans. The same
-settings give the same numbers, bit for bit, whatever was interrupted.
+Robustness (``studies.store``): every finished point is written at once, atomically, to
+``<out>/points/``, under a name holding the hash of the study's settings and the hash of
+the value's exact ``float.hex``; a study restarted with the same settings skips the
+points on disk, so an interrupted study loses nothing, and removes the temporary files
+a kill left in ``points/``. A point file that cannot be read or does not hold a point of
+this value (``check_point``; a kill mid-write, a hand edit) is recomputed with a
+``DamagedPointWarning`` naming it. The output folder is locked (``flock`` on
+``<out>/.lock``) for the whole study: a second study on the same folder waits for the
+first and then reuses its points (it shares no work while the first runs). Points run
+on ``workers`` processes (default: two, at most the machine's cores) that die with the
+study's process (``studies.pool``), so a study killed with SIGKILL leaves no orphans.
+The same settings give the same numbers, bit for bit, whatever was interrupted. The
+document's tables and plot are ``output.study_view``'s (``table``, ``summary_table``,
+``plot``, named here too).
 
 Past one machine: with ``scheduler`` (a Dask scheduler's address, ``"tcp://host:8786"``,
 or ``"local"``, a ``LocalCluster`` of this machine's cores; ``pip install -e '.[dask]'``)
@@ -58,43 +60,41 @@ the points still to compute run as Dask tasks (``morphval.distributed.map_jobs``
 worker computes a point and returns it, and the study's process writes it as above (a
 worker need not share its file system) and holds the folder's lock throughout. A worker
 lost mid-study costs only its points, which Dask runs again elsewhere; the numbers are
-those of a study without a scheduler, bit for bit. Workers know only this package's
-systems (not those loaded from a file). Without ``scheduler`` Dask is not imported.
+those of a study without a scheduler, bit for bit. A system loaded from a file
+(``--system-file``) runs there too: its file's source travels with the tasks
+(``distributed.map_jobs``'s ``systems``). Without ``scheduler`` Dask is not imported.
 """
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import functools
 import hashlib
 import json
 import os
-import signal
-import sys
-import tempfile
-import threading
-import time
-import warnings
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 
 import numpy as np
 
 import controllers
 
-try:
-    import fcntl
-except ImportError:  # not on POSIX: no lock
-    fcntl = None
-
+from .. import distributed
 from .. import progress as progress_bars
 from ..checks import morph
-from ..errors import InputError, choice, integer, jsonable, output_dir, real, vector
-from ..systems import SYSTEMS, lookup, morphing
+from ..errors import InputError, choice, integer, output_dir, real, vector
+from ..output.study_view import (csv_text, describe_point, large_enough_sentence,
+                                 large_enough_text, order_sentence, plot, run_status,
+                                 summary_table, table)
 from ..sim.simulate import STATE_LIMIT
-from . import pair
-from .. import distributed
+from ..systems import SYSTEMS, lookup, morphing
+from . import pair, pool, store
 from . import verdict as V
+from .store import DamagedPointWarning
+
+#: the study's public names: its own, and those of its storage and its document's view
+__all__ = ["OPEN_HORIZON", "DEFAULT_TOLERANCE", "ORDER_TOLERANCE", "DEFAULT_WORKERS",
+           "POINT_KEYS", "RUN_STATUSES", "BOUNDS", "DamagedPointWarning", "StudySpec",
+           "default_state", "run_point", "check_point", "check_values", "check_sweep",
+           "study", "large_enough", "summarize", "large_enough_sentence", "large_enough_text",
+           "order_sentence", "plot", "run_status", "summary_table", "table"]
 
 OPEN_HORIZON = 2.0
 DEFAULT_TOLERANCE = 1e-2
@@ -105,9 +105,6 @@ DEFAULT_TOLERANCE = 1e-2
 ORDER_TOLERANCE = 0.15
 #: default number of worker processes (capped at the machine's cores)
 DEFAULT_WORKERS = 2
-#: how often [s] a worker checks that its parent still lives (where the
-#: kernel's parent-death signal is not to be had)
-PARENT_POLL = 0.5
 #: the keys of one point, in the order written (the first seven are the contract
 #: of the first studies; the per-run status keys came with "verdicts that never lie")
 POINT_KEYS = ("value", "open_loop_error", "final_state_error", "closed_loop_error",
@@ -117,11 +114,6 @@ POINT_KEYS = ("value", "open_loop_error", "final_state_error", "closed_loop_erro
 #: how a run ends (``sim.simulate``)
 RUN_STATUSES = ("ok", "diverged", "invalid")
 BOUNDS = ("at_most_first", "between_values", "not_reached")
-_TMP_PREFIX = ".morphval-"
-
-
-class DamagedPointWarning(UserWarning):
-    """A point file on disk that could not be used; the point is recomputed."""
 
 
 @dataclass(frozen=True)
@@ -276,155 +268,23 @@ def check_point(doc, value: float, closed: bool) -> str | None:
     return None
 
 
-# ---- files ------------------------------------------------------------------
-def _fsync_dir(folder: str) -> None:
-    with contextlib.suppress(OSError):
-        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-
-
-def _write_text_atomic(path: str, text: str) -> None:
-    """``text`` into ``path``: a temporary file beside it, fsynced, renamed over it, the
-    folder fsynced; a reader sees the old file or the new, never a part."""
-    folder = os.path.dirname(path) or "."
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=_TMP_PREFIX, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-    _fsync_dir(folder)
-
-
-def _write_atomic(path: str, doc: dict) -> None:
-    """JSON (null for a non-finite number) written atomically."""
-    _write_text_atomic(path, json.dumps(jsonable(doc), indent=1, allow_nan=False))
-
-
-def value_key(value: float) -> str:
-    """The exact key of a growth value: a hash of its ``float.hex`` (1 and
-    1.0000000000001 differ)."""
-    return hashlib.sha256(float(value).hex().encode()).hexdigest()[:16]
-
-
-def _point_path(out: str, spec: StudySpec, value: float) -> str:
-    return os.path.join(out, "points", f"{spec.key()}_{value:.6g}_{value_key(value)}.json")
-
-
-def _read_point(path: str, value: float, closed: bool) -> dict | None:
-    """The point stored at ``path``; None (with a warning if the file is there but
-    damaged) when it must be computed."""
-    if not os.path.exists(path):
-        return None
-    try:
-        with open(path, encoding="utf-8") as f:
-            doc = json.load(f)
-    except (OSError, ValueError) as exc:
-        problem = f"unreadable ({type(exc).__name__}: {exc})"
-    else:
-        problem = check_point(doc, value, closed)
-        if problem is None:
-            return doc
-    warnings.warn(f"damaged study point {path}: {problem}; recomputing it",
-                  DamagedPointWarning, stacklevel=3)
-    return None
-
-
-def _remove_litter(out: str) -> list[str]:
-    """Remove what a killed study leaves: temporary files in ``points/`` and this
-    module's temporary files in ``out``. Call only while holding the lock."""
-    points = os.path.join(out, "points")
-    found = ([os.path.join(points, f) for f in os.listdir(points) if f.endswith(".tmp")]
-             + [os.path.join(out, f) for f in os.listdir(out)
-                if f.startswith(_TMP_PREFIX) and f.endswith(".tmp")])
-    removed = []
-    for path in found:
-        with contextlib.suppress(FileNotFoundError, IsADirectoryError):
-            os.remove(path)
-            removed.append(path)
-    return removed
-
-
-@contextlib.contextmanager
-def _locked(out: str, say):
-    """Hold ``<out>/.lock`` (an exclusive flock) for the block; wait for another holder,
-    saying so. The kernel drops the lock when its holder dies, however it dies."""
-    path = os.path.join(out, ".lock")
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        locked = fcntl is not None
-        if locked:
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
-                say(f"  waiting for the study running on {out} (pid {holder}) to finish ...")
-                fcntl.flock(fd, fcntl.LOCK_EX)
-            except OSError as exc:  # a file system without locks (some network mounts)
-                locked = False
-                warnings.warn(f"cannot lock {path} ({exc}): running unlocked; do not run "
-                              f"two studies on {out} at once", stacklevel=3)
-        if locked:  # who holds it, for the message of a study that waits
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-        yield fd
-    finally:
-        os.close(fd)
-
-
-# ---- workers ----------------------------------------------------------------
-PR_SET_PDEATHSIG = 1
-
-
-def _watch_parent(parent: int) -> None:
-    while True:
-        time.sleep(PARENT_POLL)
-        if os.getppid() != parent:
-            os._exit(1)
-
-
-def _worker_init(parent: int, lock_fd: int | None, lock_id: tuple | None) -> None:
-    """A worker's start: die with the study's process (the kernel's parent-death signal
-    on Linux, and a thread watching the parent's pid), and drop the inherited descriptor
-    of the folder's lock, so that only the study itself holds it."""
-    if sys.platform.startswith("linux"):
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
-    if os.getppid() != parent:  # the parent died before the signal was armed
-        os._exit(1)
-    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
-                     name="morphval-watch-parent").start()
-    if lock_fd is not None:
-        with contextlib.suppress(OSError):
-            st = os.fstat(lock_fd)
-            if (st.st_dev, st.st_ino) == lock_id:
-                os.close(lock_fd)
-
-
-def _run_and_save(args):
-    spec, value, out = args
+def _run_and_save(job):
+    """A pool's job ``(spec, value, out)``: the point, written where the study keeps it."""
+    spec, value, out = job
     point = run_point(spec, value)
-    _write_atomic(_point_path(out, spec, value), point)
+    store.write_json_atomic(store.point_path(out, spec.key(), value), point)
     return point
 
 
-def _compute(args):
+def _compute(job):
     """``_run_and_save`` on a Dask worker: the job's point, returned unwritten (the worker
     may not share the study's file system; the study's process writes it)."""
-    spec, value, _ = args
+    spec, value, _ = job
     return run_point(spec, value)
 
 
 # ---- arguments --------------------------------------------------------------
-def _check_values(name: str, values, base, family: str, least: int = 2) -> list[float]:
+def check_values(name: str, values, base, family: str, least: int = 2) -> list[float]:
     """``values``, at least ``least`` distinct positive growth values ``base`` grows to
     under ``family``, sorted."""
     if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
@@ -460,7 +320,7 @@ def check_sweep(what: str, system, family, values):
                                f"got {system!r}")
     base = cls()
     family = base.family(None if family is None else choice("family", family, cls.family_names()))
-    values = _check_values("values", morph.default_values(base) if values is None else values,
+    values = check_values("values", morph.default_values(base) if values is None else values,
                            base, family)
     return base, family, values
 
@@ -508,7 +368,7 @@ def study(original: str, *, family: str | None = None, values=None, out: str = "
     if controller is not None:
         choice("controller", controller, controllers.available(original))
     if scheduler is not None:
-        distributed.check(scheduler, cls)
+        distributed.check(scheduler)
     spec = StudySpec(original, family, tuple(values), q0, qd0,
                      closed_horizon=closed_horizon, closed_loop=bool(closed_loop),
                      controller=controller)
@@ -516,59 +376,47 @@ def study(original: str, *, family: str | None = None, values=None, out: str = "
     say = progress or progress_bars.note
     name = cls.growth_parameter
     os.makedirs(os.path.join(out, "points"), exist_ok=True)
-    with _locked(out, say) as lock_fd, \
+    with store.locked(out, say) as lock_fd, \
             progress_bars.bar(total=len(values), desc=f"{original} study", unit="point") as bar:
-        _remove_litter(out)
-        points = {}
-        for v in values:
-            point = _read_point(_point_path(out, spec, v), v, closed)
-            if point is not None:
-                points[v] = point
-                bar.update(1)
-                if progress:
-                    progress(f"  {name} = {v:.4g}: on disk, skipped")
-        todo = [(spec, v, out) for v in values if v not in points]
+        store.remove_litter(out)
 
-        def done(v, point):
+        def done(v, point, how):
             points[v] = point
             bar.update(1)
             if progress:
-                progress(f"  {name} = {v:.4g}: {_describe(point)}")
+                progress(f"  {cls.growth_parameter} = {v:.4g}: {how}")
 
-        if scheduler is not None:
-            def saved(job, point):  # here, not on the worker: it may not share our files
-                _write_atomic(_point_path(out, spec, job[1]), point)
-                done(job[1], point)
-
-            distributed.map_jobs(_compute, todo, scheduler, saved)
-        elif workers > 1 and len(todo) > 1:
-            st = os.fstat(lock_fd)
-            pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)),
-                                       initializer=_worker_init,
-                                       initargs=(os.getpid(), lock_fd, (st.st_dev, st.st_ino)))
-            try:
-                futures = {pool.submit(_run_and_save, job): job[1] for job in todo}
-                for future in as_completed(futures):
-                    done(futures[future], future.result())
-            except BaseException:
-                pool.shutdown(wait=True, cancel_futures=True)
-                raise
-            pool.shutdown(wait=True)
-        else:
-            for job in todo:
-                done(job[1], _run_and_save(job))
+        points = {}
+        for v in values:
+            point = store.read_point(store.point_path(out, spec.key(), v),
+                                     functools.partial(check_point, value=v, closed=closed))
+            if point is not None:
+                done(v, point, "on disk, skipped")
+        todo = [(spec, v, out) for v in values if v not in points]
+        _compute_points(cls, todo, scheduler, workers, lock_fd,
+                        lambda job, point: done(job[1], point, describe_point(point)))
         doc = summarize(spec, [points[v] for v in values], tolerance)
-        _write_atomic(os.path.join(out, f"{original}_{family}.json"), doc)
-        write_csv(doc, os.path.join(out, f"{original}_{family}.csv"))
+        store.write_json_atomic(os.path.join(out, f"{original}_{family}.json"), doc)
+        store.write_text_atomic(os.path.join(out, f"{original}_{family}.csv"), csv_text(doc))
     return doc
 
 
-def _describe(point: dict) -> str:
-    """One progress line's account of a point."""
-    text = f"open-loop error {_cell(point, 'open_loop', 'open_loop_error')}"
-    if point.get("closed_loop_status") is not None:
-        text += f", closed-loop error {_cell(point, 'closed_loop', 'closed_loop_error')}"
-    return text
+def _compute_points(system, todo, scheduler, workers: int, lock_fd: int, done) -> None:
+    """Each job ``(spec, value, out)`` of ``todo`` (a study of the System class ``system``)
+    computed, its point written to ``points/`` and handed to ``done(job, point)``: on the
+    Dask cluster at ``scheduler`` (the study's process writes it: a worker may not share
+    our files; a system's file goes with the tasks) or on ``workers`` local processes
+    that die with this one (a worker writes it)."""
+    if scheduler is None:
+        pool.map_jobs(_run_and_save, todo, workers, done, lock_fd)
+        return
+
+    def saved(job, point):
+        spec, value, out = job
+        store.write_json_atomic(store.point_path(out, spec.key(), value), point)
+        done(job, point)
+
+    distributed.map_jobs(_compute, todo, scheduler, saved, systems=[system])
 
 
 # ---- the document -----------------------------------------------------------
@@ -587,162 +435,23 @@ def large_enough(points: list[dict], tolerance: float) -> dict:
 
 
 def summarize(spec: StudySpec, points: list[dict], tolerance: float) -> dict:
+    """The study's document: its settings, ``points``, the order fitted over the values
+    with an open-loop error (``morph.fit_order``: ``fitted_order`` null with its
+    ``order_reason`` where none can be trusted), whether it passes, and ``large_enough``."""
     cls = lookup(spec.original)
     good = [p for p in points if p["open_loop_error"]]
-    order = (morph.fit_order([p["value"] for p in good], [p["open_loop_error"] for p in good])
-             if len(good) >= 2 else float("nan"))
+    fit = morph.fit_order([p["value"] for p in good], [p["open_loop_error"] for p in good])
     expected = cls().growth_family(spec.family).expected_order
     unit = cls.Params.describe().get(cls.growth_parameter, {}).get("unit", "m")
+    reason = fit.reason and (f"{fit.reason} (over the {len(good)} of {len(points)} values "
+                             f"with an open-loop error)")
     return {"original": spec.original, "target": cls.target.name, "parameter": cls.growth_parameter,
             "parameter_unit": unit,
             "family": spec.family, "q0": list(spec.q0), "qd0": list(spec.qd0),
             "open_horizon": spec.open_horizon, "closed_horizon": spec.closed_horizon,
             "controller": (spec.controller or cls.default_controller) if spec.closes(cls())
             else None,
-            "points": points, "fitted_order": order, "expected_order": expected,
-            "order_passed": bool(abs(order - expected) <= ORDER_TOLERANCE),
+            "points": points, "fitted_order": fit.order, "order_reason": reason,
+            "expected_order": expected, "order_tolerance": ORDER_TOLERANCE,
+            "order_passed": morph.order_passed(fit.order, expected, ORDER_TOLERANCE),
             "large_enough": large_enough(points, tolerance)}
-
-
-def write_csv(doc: dict, path: str) -> None:
-    keys = ["value", "open_loop_error", "final_state_error", "closed_loop_error", "stabilized",
-            "status", "open_loop_status", "open_loop_diverged_at", "closed_loop_status",
-            "closed_loop_diverged_at"]
-    lines = [",".join(keys)] + [",".join("" if p.get(k) is None else str(p[k]) for k in keys)
-                                for p in doc["points"]]
-    _write_text_atomic(path, "\n".join(lines) + "\n")
-
-
-# ---- reading a study ----------------------------------------------------------
-def run_status(point: dict, run: str) -> str | None:
-    """How ``run`` ("open_loop" or "closed_loop") of ``point`` ended: "ok", "diverged",
-    "invalid", or None where it did not run. A document of before the per-run status
-    counts a point ``"diverged"`` without the run's error as that run diverged."""
-    if f"{run}_status" in point:
-        return point[f"{run}_status"]
-    if point.get(f"{run}_error") is not None:
-        return "ok"
-    if point.get("status", "ok") != "ok" and (run == "open_loop"
-                                              or point.get("stabilized") is not None):
-        return point["status"]
-    return None
-
-
-def _failed(point: dict, run: str) -> bool:
-    return run_status(point, run) not in ("ok", None)
-
-
-def _cell(point: dict, run: str, key: str) -> str:
-    """A table's cell: the number, "-" where the run did not happen, or
-    "diverged at t=..." ("invalid at t=...") for a run that did not end ok."""
-    status = run_status(point, run)
-    if status not in ("ok", None):
-        at = point.get(f"{run}_diverged_at")
-        return status if at is None else f"{status} at t={at:.3g}"
-    return "-" if point.get(key) is None else f"{point[key]:.2e}"
-
-
-def _unit(doc: dict) -> str:
-    return doc.get("parameter_unit", "m")
-
-
-def large_enough_text(doc: dict) -> str:
-    """"R <= 0.2 m" (the first value passes), "R = 20 m", or "not reached"."""
-    le = doc["large_enough"]
-    if le["value"] is None:
-        return "not reached"
-    bound = le.get("bound", "between_values")
-    sign = "\u2264" if bound == "at_most_first" else "="
-    return f"{doc['parameter']} {sign} {le['value']:.4g} {_unit(doc)}"
-
-
-def plot(doc: dict, path: str) -> None:
-    """Log-log plot of the study's errors against the growth parameter; a point whose
-    run diverged has no error and is marked by a red x at the top edge ("diverged"; an
-    orange one: "invalid", a run that left its model's validity)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    pts = doc["points"]
-    for key, style in (("open_loop_error", "o-"), ("final_state_error", "s--"),
-                       ("closed_loop_error", "x:")):
-        xs = [p["value"] for p in pts if p[key]]
-        if xs:
-            ax.plot(xs, [p[key] for p in pts if p[key]], style, label=key.replace("_", " "))
-    runs = ("open_loop", "closed_loop")
-    for status, color in (("diverged", "red"), ("invalid", "darkorange")):
-        # a point marked once, "diverged" over "invalid"; the legend names the runs
-        marked = [p for p in pts if status in {run_status(p, r) for r in runs}
-                  and (status == "diverged" or "diverged" not in {run_status(p, r) for r in runs})]
-        if marked:  # at the top edge: x in data, y in axes coordinates
-            which = [r.replace("_", " ") for r in runs
-                     if any(run_status(p, r) == status for p in marked)]
-            ax.plot([p["value"] for p in marked], [1.0] * len(marked), "x", color=color, ms=9,
-                    mew=2, clip_on=False, transform=ax.get_xaxis_transform(), zorder=5,
-                    label=f"{status} ({' and '.join(which)})")
-    tol = doc["large_enough"]
-    ax.axhline(tol["tolerance"], color="gray", lw=0.8, label=f"tolerance {tol['tolerance']:g}")
-    if tol["value"]:
-        ax.axvline(tol["value"], color="gray", lw=0.8, ls="--",
-                   label=f"large enough: {large_enough_text(doc)}")
-    ax.set_xlabel(f"growth parameter {doc['parameter']} [{_unit(doc)}]")
-    ax.set_ylabel("trajectory error max |q - q_target| [dimensionless]")
-    ax.set_title(f"{doc['original']} -> {doc['target']} ({doc['family']}): fitted order "
-                 f"{doc['fitted_order']:.2f} (vector field {doc['expected_order']})", fontsize=9,
-                 pad=10)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def table(doc: dict) -> str:
-    """One study's points as a plain-text table, with its order and large-enough value;
-    a diverged run reads "diverged at t=..." (t/gamma), never a number."""
-    head = f"{doc['parameter']} [{_unit(doc)}]"
-    lines = [f"{doc['original']} -> {doc['target']} as {doc['parameter']} grows ({doc['family']})",
-             f"{head:>12}{'open loop':>21}{'final':>12}{'closed loop':>21}  stabilized"]
-    for p in doc["points"]:
-        final = "-" if _failed(p, "open_loop") else _cell(p, "open_loop", "final_state_error")
-        lines.append(f"{p['value']:>12.4g}{_cell(p, 'open_loop', 'open_loop_error'):>21}"
-                     f"{final:>12}{_cell(p, 'closed_loop', 'closed_loop_error'):>21}  "
-                     f"{'-' if p['stabilized'] is None else p['stabilized']}"
-                     + (f"  ({p['status']}: {p['cause']})" if p["status"] != "ok" else ""))
-    le = doc["large_enough"]
-    if any(_failed(p, r) for p in doc["points"] for r in ("open_loop", "closed_loop")):
-        lines.append("(t: dimensionless time t/gamma of the last sample before the run stopped)")
-    lines += [f"fitted order {doc['fitted_order']:.3f} (vector field: {doc['expected_order']})",
-              f"large enough for error < {le['tolerance']:g} (with every larger value): "
-              + large_enough_text(doc)
-              + (" (the first value already passes)"
-                 if le.get("bound") == "at_most_first" else "")]
-    return "\n".join(lines)
-
-
-def summary_table(docs: list[dict]) -> str:
-    tolerances = {d["large_enough"]["tolerance"] for d in docs}
-    shared = len(tolerances) == 1
-    head = f"large enough (err<{next(iter(tolerances)):g})" if shared else "large enough"
-    lines = [f"{'study':<34}{'order':>7}{'v.f.':>6}{head:>25}  closed loop stabilized"]
-    for d in docs:
-        le = large_enough_text(d) + ("" if shared else f" (err<{d['large_enough']['tolerance']:g})")
-        stab = [p["stabilized"] for p in d["points"]]
-        stab_text = ("-" if all(s is None for s in stab)
-                     else f"{sum(s is True for s in stab)}/{len(stab)} values")
-        for status in ("diverged", "invalid"):
-            times = [p.get("closed_loop_diverged_at") for p in d["points"]
-                     if run_status(p, "closed_loop") == status]
-            if times:
-                known = [t for t in times if t is not None]
-                span = ("" if not known else f" at t={min(known):.3g}" if min(known) == max(known)
-                        else f" at t={min(known):.3g}..{max(known):.3g}")
-                stab_text += f", {len(times)} {status}{span}"
-        lines.append(f"{d['original'] + ' -> ' + d['target']:<34}{d['fitted_order']:>7.3f}"
-                     f"{d['expected_order']:>6}{le:>25}  {stab_text}")
-    return "\n".join(lines)

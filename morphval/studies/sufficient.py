@@ -315,8 +315,8 @@ def conditions(system_name: str, *, family: str | None = None, values=None,
     cls = lookup(system_name)
     base = cls()
     family = base.family(None if family is None else choice("family", family, cls.family_names()))
-    values = ST._check_values("values", values if values is not None
-                              else morph.default_values(base), base, family)
+    values = ST.check_values("values", values if values is not None
+                             else morph.default_values(base), base, family)
     horizon = (cls.closed_loop_horizon if closed_horizon is None
                else real("closed_horizon", closed_horizon, lo=0.0, lo_open=True))
     q0, qd0 = ST.default_state(system_name)
