@@ -4,7 +4,7 @@ A study through a LocalCluster is the study without one, bit for bit; a worker k
 mid-sweep costs only its jobs, every result arriving once; equal jobs run each; a bad
 address is bad input within the connect timeout; the path without a scheduler imports
 no ``distributed``, and a missing one says how to install it; a system loaded from a
-file is refused before any work.
+file runs on the workers from its shipped source, bit for bit.
 """
 import json
 import os
@@ -132,11 +132,63 @@ def test_without_dask_a_scheduler_says_how_to_install_it(tmp_path):
     assert out.strip().startswith("scheduler:") and "pip install -e '.[dask]'" in out
 
 
-def test_a_system_from_a_file_is_refused_before_any_work(tmp_path):
-    example = str(ROOT / "examples" / "boom_crane.py")
-    out = _python("from morphval import systems; from morphval.studies import study as ST\n"
-                  f"systems.load_file({example!r})\n"
-                  f"try: ST.study('boom_crane', values=[20.0, 200.0], out={str(tmp_path)!r}, "
-                  "scheduler='local')\n"
-                  "except ValueError as exc: print(exc)")
-    assert out.startswith("scheduler: Dask workers know only the package's systems")
+#: a study and a basin of the example file's system, without a scheduler and on a
+#: two-worker LocalCluster (worker processes that never imported the file), in one script
+#: (spawned workers need the main guard)
+SHIPPED = """
+import json, shutil, sys
+from distributed import Client, LocalCluster
+from morphval import systems
+from morphval.studies import basin as B, study as ST
+
+def main(out, example):
+    shutil.copy(example, out + "/my_crane.py")   # a user's file, under a name of its own
+    systems.load_file(out + "/my_crane.py")
+    study = dict(values=[20.0, 200.0, 2000.0], closed_loop=False)
+    basin = dict(values=[200.0], grid=2, controller="lqr", horizon=5.0)
+    docs = {"study": ST.study("boom_crane", out=out + "/plain", workers=1, **study),
+            "basin": B.basin("boom_crane", **basin)}
+    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
+        at = cluster.scheduler_address
+        docs["study_dask"] = ST.study("boom_crane", out=out + "/dask", scheduler=at, **study)
+        docs["basin_dask"] = B.basin("boom_crane", scheduler=at, **basin)
+        files = client.run(lambda: sys.modules["morphval_user_my_crane"].__file__)
+    for key in ("basin", "basin_dask"):   # wall times, not results
+        docs[key].pop("seconds"), docs[key].pop("target_seconds")
+        for p in docs[key]["points"]:
+            p.pop("seconds")
+    print(json.dumps({"docs": docs, "files": sorted(files.values())}, sort_keys=True))
+
+if __name__ == "__main__":
+    main(*sys.argv[1:])
+"""
+
+
+def test_a_system_from_a_file_runs_on_a_cluster_bit_for_bit(tmp_path):
+    """The file's source goes with the tasks: workers that never saw the file load it
+    under its own name and give the study and the basin of a run without a scheduler,
+    bit for bit (and the same files on disk)."""
+    script = tmp_path / "shipped.py"
+    script.write_text(SHIPPED)
+    r = subprocess.run([sys.executable, str(script), str(tmp_path),
+                        str(ROOT / "examples" / "boom_crane.py")],
+                       capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert r.returncode == 0, r.stderr
+    got = json.loads(r.stdout.splitlines()[-1])
+    docs, files = got["docs"], got["files"]
+    assert docs["study"]["original"] == "boom_crane" and docs["study"]["order_passed"]
+    assert json.dumps(docs["study_dask"]) == json.dumps(docs["study"])
+    assert json.dumps(docs["basin_dask"]) == json.dumps(docs["basin"])
+    for name in os.listdir(tmp_path / "plain" / "points"):
+        assert ((tmp_path / "dask" / "points" / name).read_bytes()
+                == (tmp_path / "plain" / "points" / name).read_bytes()), name
+    assert len(files) == 2 and all("morphval-shipped-" in f and f.endswith("/my_crane.py")
+                                   for f in files)  # loaded from the shipped source
+
+
+def test_the_package_systems_ship_nothing():
+    """Workers have the package: only a file's systems travel."""
+    from morphval.systems import lookup
+
+    assert MD.shipped_sources([lookup("rotary_pendulum"), lookup("pendubot")]) == ()
