@@ -129,7 +129,7 @@ def test_plot_and_table(rotary, tmp_path):
 def test_scheduler_runs_picklable_jobs(monkeypatch):
     calls = []
 
-    def fake_map_jobs(function, jobs, scheduler, on_done):   # what a Dask worker gets
+    def fake_map_jobs(function, jobs, scheduler, on_done, systems=()):  # a Dask worker's
         function, jobs = pickle.loads(pickle.dumps((function, list(jobs))))
         calls.append(scheduler)
         for job in reversed(jobs):                             # in any order

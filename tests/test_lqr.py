@@ -107,7 +107,7 @@ def test_ball_arc_gains_morph_with_order_one():
     K_t = np.array(controllers.make("lqr", base, "morphed").K)
     distances = [np.max(np.abs(np.array(controllers.make("lqr", base.grow(v), "dimensionless").K)
                                - K_t)) for v in values]
-    assert abs(morph.fit_order(values, distances) - 1) <= morph.ORDER_TOLERANCE
+    assert abs(morph.fit_order(values, distances).order - 1) <= morph.ORDER_TOLERANCE
 
 
 def test_held_laws_hold_the_weights():

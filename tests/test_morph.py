@@ -26,4 +26,4 @@ def test_mujoco_and_analytic_vector_fields_agree(name, family):
 
 def test_fit_order_recovers_a_known_power():
     values = np.logspace(1, 4, 7)
-    assert morph.fit_order(values, 3.0 * values ** -1.5) == pytest.approx(1.5, abs=1e-12)
+    assert morph.fit_order(values, 3.0 * values ** -1.5).order == pytest.approx(1.5, abs=1e-12)

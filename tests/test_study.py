@@ -137,8 +137,9 @@ def test_tables_and_plot_of_a_document_of_before_the_per_run_status(tmp_path):
            "fitted_order": float("nan"), "expected_order": 1,
            "large_enough": {"tolerance": 1e-2, "value": None}}
     text = ST.table(old)
-    assert text.count("diverged") >= 2 and "not reached" in text
-    assert "1 diverged" in ST.summary_table([old])
+    assert text.count("diverged") >= 2 and "no value tested is large enough" in text
+    assert "order check: FAIL: no fitted order" in text  # its NaN order is no order
+    assert "1 diverged" in ST.summary_table([old]) and "not reached" in ST.summary_table([old])
     ST.plot(old, str(tmp_path / "old.png"))
 
 

@@ -8,9 +8,10 @@ diag(target_signs); accelerations map the same way). The error at P is the
 largest difference of the dimensionless accelerations over the states; the
 convergence order p is minus the least-squares slope of log error against
 log P (``fit_order``: none, with the reason, from fewer than three distinct values or
-values spanning less than a decade; no order fails the check). Both systems are evaluated either from the analytic dimensionless
-forms (``engine="analytic"``) or from their MuJoCo models, with the states
-mapped back to dimensional ones (``engine="mujoco"``).
+values spanning less than a decade; no order fails the check). Both systems are
+evaluated either from the analytic dimensionless forms (``engine="analytic"``) or from
+their MuJoCo models, with the states mapped back to dimensional ones
+(``engine="mujoco"``).
 """
 from __future__ import annotations
 
