@@ -45,6 +45,7 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 
 from .errors import InputError
+from .systems import USER_MODULE, load_file
 
 #: a scheduler's address meaning "a LocalCluster on this machine's cores"
 LOCAL = "local"
@@ -63,12 +64,18 @@ def check(scheduler) -> None:
 
 def shipped_sources(systems) -> tuple:
     """(file name, source) of each file that defines one of the System classes
-    ``systems`` or their targets, where that is not the package itself (a package system
-    the workers know already), targets first."""
+    ``systems`` or their targets and was loaded by ``systems.load_file``, targets first.
+    The package's systems need nothing (the workers have the package), nor do those of
+    an importable module (the workers need it installed, as the package); a system
+    defined in a script or a session (``__main__``) cannot reach a worker: InputError."""
     sources = []
     for cls in systems:
         for c in (cls.target, cls):
-            if c is None or c.__module__.split(".")[0] == "morphval":
+            if c is None or not c.__module__.startswith(USER_MODULE):
+                if c is not None and c.__module__ == "__main__":
+                    raise InputError("scheduler", f"Dask workers cannot load {c.name!r}, "
+                                                  f"defined in __main__: put it in a file "
+                                                  f"(--system-file, systems.load_file)")
                 continue
             path = sys.modules[c.__module__].__file__
             with open(path, encoding="utf-8") as f:
@@ -87,8 +94,6 @@ def load_shipped(sources) -> None:
     own name to a folder of its own and read by ``systems.load_file``, which registers its
     systems under the module name they have where the sweep runs. A process that already
     has the file's module from that very source (the sweep's own) loads nothing."""
-    from .systems import load_file
-
     for name, source in sources:
         key = hashlib.sha256(f"{name}\0{source}".encode()).hexdigest()
         if key in _LOADED or _already_loaded(name, source):
@@ -104,7 +109,8 @@ def load_shipped(sources) -> None:
 
 
 def _already_loaded(name: str, source: str) -> bool:
-    module = sys.modules.get("morphval_user_" + os.path.splitext(name)[0])
+    """Whether this process has the module ``load_file`` makes of ``name``, from ``source``."""
+    module = sys.modules.get(USER_MODULE + os.path.splitext(name)[0])
     path = getattr(module, "__file__", None)
     if path is None or not os.path.isfile(path):
         return False

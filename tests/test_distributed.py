@@ -192,3 +192,12 @@ def test_the_package_systems_ship_nothing():
     from morphval.systems import lookup
 
     assert MD.shipped_sources([lookup("rotary_pendulum"), lookup("pendubot")]) == ()
+
+
+def test_a_system_of_a_script_cannot_reach_the_workers_and_says_so():
+    """A class defined in ``__main__`` has no file a worker could load: bad input."""
+    from morphval.systems import lookup
+
+    mine = type("Mine", (lookup("cart_pole"),), {"name": "mine", "__module__": "__main__"})
+    with pytest.raises(InputError, match="^scheduler: Dask workers cannot load 'mine'"):
+        MD.shipped_sources([mine])

@@ -105,6 +105,10 @@ def _discover(package: str = __name__) -> None:
     dict.update(SYSTEMS, {c.name: c for c in ours + theirs})
 
 
+#: the prefix of the module name ``load_file`` gives a file (then its file's stem)
+USER_MODULE = "morphval_user_"
+
+
 def load_file(path: str) -> list[type[System]]:
     """Import the Python file ``path`` and register the systems it defines.
 
@@ -115,7 +119,7 @@ def load_file(path: str) -> list[type[System]]:
     path = os.fspath(path)
     if not (path.endswith(".py") and os.path.isfile(path)):
         raise InputError("--system-file", f"must be an existing .py file, got {path!r}")
-    name = "morphval_user_" + os.path.splitext(os.path.basename(os.path.abspath(path)))[0]
+    name = USER_MODULE + os.path.splitext(os.path.basename(os.path.abspath(path)))[0]
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
