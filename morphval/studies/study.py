@@ -374,7 +374,6 @@ def study(original: str, *, family: str | None = None, values=None, out: str = "
                      controller=controller)
     closed = spec.closes(base)
     say = progress or progress_bars.note
-    name = cls.growth_parameter
     os.makedirs(os.path.join(out, "points"), exist_ok=True)
     with store.locked(out, say) as lock_fd, \
             progress_bars.bar(total=len(values), desc=f"{original} study", unit="point") as bar:
