@@ -130,7 +130,7 @@ def test_a_dask_worker_knows_the_provided_systems():
             "    raise SystemExit('known before it was provided')\n"
             "except ValueError:\n"
             "    pass\n"
-            "cls = distributed._run_providing(['morphval.mechanism.beyond'], systems.lookup, "
+            "cls = distributed._run_shipped(systems.lookup, ['morphval.mechanism.beyond'], [], "
             "'acrobot')\n"
             "print(cls.__module__)\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
