@@ -62,11 +62,29 @@ def guard(value, scale, what: str):
 
 
 class Controller:
-    """Base class: subclasses set ``name``, ``system``, ``form`` and implement ``inputs``."""
+    """Base class: subclasses set ``name``, ``system``, ``form`` and implement ``inputs``.
+
+    Declared hooks, each with a default, so that every caller may ask every law:
+    ``gains`` (the law's gain object, which a growth study holds dimensionless as the
+    system grows; None: a law without gains, rebuilt by its factory's defaults) and
+    ``denominators`` (none: a law that cannot pass through a singularity)."""
 
     name: str = ""
     system: str = ""
     form: str = "full"
+    gains = None
+
+    def denominators(self, q, qd) -> dict:
+        """Name -> value of each denominator of the law at (q, q') (floats, or arrays as
+        ``inputs`` takes them): the ``singular_law`` monitor stops a run where one changes
+        sign. Default: none (``{}``)."""
+        return {}
+
+    @classmethod
+    def has_denominators(cls) -> bool:
+        """Whether the law declares denominators (overrides ``denominators``): only then
+        does the ``singular_law`` monitor apply to its runs."""
+        return cls.denominators is not Controller.denominators
 
     def inputs(self, t: float, q, qd) -> tuple:
         """The law's m inputs at (q, q'), unchecked: q and q' are sequences of floats

@@ -175,7 +175,7 @@ class _Ticks:
         if beyond.any():
             self.fail(~np.isfinite(size), t, "diverged", "non-finite state")
             self.fail(beyond, t, "diverged", f"state beyond {self.limit:g} (unbounded)")
-        if self.law is None or not hasattr(self.law, "denominators"):
+        if self.law is None:
             return
         signs = {k: np.copysign(1.0, v) for k, v in self.law.denominators(q.T, qd.T).items()}
         if self.signs is not None:

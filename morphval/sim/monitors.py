@@ -9,8 +9,8 @@ conserving energy; MuJoCo reports any other warning. Each monitor below is
 checked at every MuJoCo step, or at every output sample of the analytic engine,
 and the run stops at the first failure, named with its time and cause.
 
-``rolling`` (the rolling systems, analytic engine and joint variant): the ball
-centre c(q) (eqs 3.1.5-3.1.6, 3.2.1-3.2.2) accelerates as a_c = J q'' + q'^T
+``rolling`` (the rolling systems, ``System.rolls``; analytic engine, joint variant): the
+ball centre c(q) (eqs 3.1.5-3.1.6, 3.2.1-3.2.2) accelerates as a_c = J q'' + q'^T
 (d^2 c/dq^2) q' with q'' from the equations of motion, so the track must push on
 the ball with F = m (a_c + g y^) (the only other force on it is its weight):
 normal component N = F . n and tangential F_t = F . t at the contact normal n.
@@ -23,7 +23,7 @@ exists (their gap below ``CONTACT_GAP`` of the ball's radius) and does not slide
 ``energy`` (unforced runs, joint variant or analytic): |E - E0| stays below
 ``ENERGY_DRIFT`` of the run's energy scale (largest kinetic energy plus range
 of potential energy so far), E from MuJoCo's energy of the joint model.
-``singular_law`` (a law with ``denominators``): no denominator changes sign
+``singular_law`` (a law that declares ``Controller.denominators``): no denominator changes sign
 between two steps; a sign change is the law's singularity, so it is named as
 the cause (status ``diverged``) before the huge inputs it causes reach MuJoCo.
 ``mujoco_warnings`` (MuJoCo engine): any warning MuJoCo raises other than the
@@ -35,6 +35,8 @@ import math
 
 import mujoco
 import numpy as np
+
+from controllers.base import Controller
 
 from .contact import slip_speed
 
@@ -102,7 +104,7 @@ class Monitors:
 
     def __init__(self, system, engine: str, variant: str, law=None, model=None, J=None):
         self.system, self.variant, self.law = system, variant, law
-        rolling = hasattr(system, "ball_centre")
+        rolling = system.rolls
         self.names = []
         if rolling and variant == "joint":
             self.names.append("rolling")
@@ -112,7 +114,7 @@ class Monitors:
             self.names.append("on_track")
         if law is None and variant == "joint":
             self.names.append("energy")
-        if law is not None and hasattr(law, "denominators"):
+        if isinstance(law, Controller) and law.has_denominators():
             self.names.append("singular_law")
         if engine == "mujoco":
             self.names.append("mujoco_warnings")

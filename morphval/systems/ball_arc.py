@@ -84,6 +84,7 @@ class BallArc(System):
     friction = mu.FRICTION[0]
     #: the contact variant's geom the ball rolls on
     track_geom = "arc"
+    rolls = True
 
     @staticmethod
     def lagrangian(p):

@@ -74,6 +74,7 @@ class BallBeam(System):
     friction = mu.FRICTION[0]
     #: the contact variant's geom the ball rolls on
     track_geom = "beam"
+    rolls = True
     reference_length = "R_o"
     reference_mass = "m"
     framing = Framing(moving=(("geom", "ball"),), anchors=((0.0, 0.0, 0.0),),

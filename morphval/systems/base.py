@@ -465,6 +465,10 @@ class System:
     default_controller: str | None = None
     closed_loop_state: tuple[float, ...] = ()
     closed_loop_horizon: float = 60.0
+    #: a ball rolls on a track: the rolling monitors apply (``sim.monitors``), and the
+    #: subclass writes ``ball_centre``, ``contact_normal``, ``on_track``, ``track_geom``
+    #: and ``friction``
+    rolls: bool = False
 
     def __init__(self, params: Params | None = None, **values):
         if params is not None and values:
