@@ -13,6 +13,7 @@ from morphval.errors import InputError
 from morphval.sim import batch
 from morphval.studies import lqr as L
 from morphval.studies import pair
+from morphval.studies import verdict as V
 from morphval.studies.study import default_state
 
 #: the thesis's systems and a described one (the other described systems cost seconds
@@ -75,8 +76,9 @@ def test_lqr_stabilizes_each_original_at_its_base_parameters_in_mujoco(name):
     horizon = L.HORIZON_TIME_CONSTANTS / L.slowest_rate(A, B, np.array(law.K))
     q0, qd0 = system.from_target(*map(np.array, default_state(name)))
     run = batch.closed_loop(system, law, [q0], [qd0], horizon, form="dimensionless",
-                            record=False, goal=np.zeros(len(q0)))
-    assert run.status.tolist() == ["ok"] and run.stabilized.all()
+                            record=False, goal=np.zeros(len(q0)), tail=V.SETTLE_WINDOW)
+    assert run.status.tolist() == ["ok"]
+    assert V.settled(run.t, run.goal_error, diverged=run.status != "ok").all()
 
 
 @pytest.mark.parametrize("name,family", [("pendubot", "tip"), ("pendubot", "uniform_rod"),

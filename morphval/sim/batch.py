@@ -11,12 +11,14 @@ bad-acceleration warnings; any other MuJoCo warning makes it *invalid*. A
 simulation that failed stops there (the others go on), with its time and cause.
 
 Studies and basins need no trajectory, only whether each run settled: with
-``goal`` given, ``settle_error`` is each run's largest max-norm distance from it
-over the last ``studies.verdict.SETTLE_WINDOW`` of the run, so that
-``stabilized`` is the judgement of ``studies.verdict`` without keeping samples.
+``goal`` given, ``goal_error`` keeps each run's max-norm distance from it at the
+samples of the run's last ``tail`` (a fraction; a sample more at the start), so
+that the caller judges it with ``studies.verdict.settled``, the one judgement of
+"stabilized" (this layer judges nothing: studies use sim, not the reverse).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -30,10 +32,6 @@ from ..systems import mjcf_util as mu
 from .plant import reduction
 from .simulate import BAD_WARNINGS, STATE_LIMIT, _mujoco_warnings_as_results
 
-#: the judgement of ``studies.verdict`` (its constants, not imported: studies use sim)
-SETTLE_BAND, SETTLE_WINDOW = 0.02, 0.2
-
-
 @dataclass
 class BatchRun:
     """n_sim closed loops in the coordinates and clock of their form.
@@ -41,8 +39,8 @@ class BatchRun:
     ``t`` (steps + 1,); ``q``, ``qd`` (steps + 1, n_sim, n) when recorded, else None;
     ``final_q``, ``final_qd`` (n_sim, n): the last sample each run kept; ``status``
     (n_sim,) of ``ok``, ``diverged`` or ``invalid``; ``diverged_at`` (n_sim,), NaN
-    where ok; ``cause`` per run (None where ok); ``settle_error`` (n_sim,) with a
-    goal (module docstring), NaN for a run that failed.
+    where ok; ``cause`` per run (None where ok); ``goal_error`` (k, n_sim) with a
+    goal: the distance to it at the last k samples of ``t`` (module docstring).
     """
 
     t: np.ndarray
@@ -53,12 +51,7 @@ class BatchRun:
     status: np.ndarray
     diverged_at: np.ndarray
     cause: list
-    settle_error: np.ndarray | None = None
-
-    @property
-    def stabilized(self) -> np.ndarray:
-        """Per run: ended ok and stayed within ``SETTLE_BAND`` of the goal over the window."""
-        return (self.status == "ok") & (self.settle_error <= SETTLE_BAND)
+    goal_error: np.ndarray | None = None
 
 
 class _Maps:
@@ -82,11 +75,12 @@ class _Maps:
 
 def closed_loop(system: System, law, q0, qd0, duration: float, *, form: str = "full",
                 family: str | None = None, record: bool = True, goal=None,
-                state_limit: float = STATE_LIMIT, timestep: float | None = None,
-                nthread: int = 2) -> BatchRun:
+                tail: float = 1.0, state_limit: float = STATE_LIMIT,
+                timestep: float | None = None, nthread: int = 2) -> BatchRun:
     """Run ``law`` (an elementwise ``controllers.base.Controller`` of ``form``, or None)
     on n_sim copies of the system's joint model from the rows of q0, qd0 (n_sim, n) in
-    the form's coordinates, for ``duration`` in the form's time units."""
+    the form's coordinates, for ``duration`` in the form's time units; with ``goal``
+    (n,), keep the distance to it over the last ``tail`` of the run (``goal_error``)."""
     root = system.behind(form, family).mjcf("joint")
     if timestep is not None:
         root.option.timestep = timestep
@@ -97,9 +91,10 @@ def closed_loop(system: System, law, q0, qd0, duration: float, *, form: str = "f
     if q0.shape != qd0.shape:
         raise InputError("qd0", f"must have the shape of q0 {q0.shape}, got {qd0.shape}")
     duration = real("duration", duration, lo=0, lo_open=True)
+    tail = real("tail", tail, lo=0.0, hi=1.0)
     with _mujoco_warnings_as_results(), np.errstate(all="ignore"):
         return _Ticks(model, maps, law, q0, qd0, duration, record, goal, state_limit,
-                      nthread).run()
+                      nthread).run(tail)
 
 
 def _starts(name, rows, n, limit) -> np.ndarray:
@@ -141,14 +136,14 @@ class _Ticks:
             self.status[i], self.at[i], self.cause[i] = status, t, f"{cause} at t = {t:.6g}"
         self.active &= ~mask
 
-    def run(self) -> BatchRun:
+    def run(self, tail: float) -> BatchRun:
         b, n, steps = self.batch, self.n, self.steps
         qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
         shape = (steps + 1, self.nsim, n)
         qs, qds = (np.empty(shape), np.empty(shape)) if self.record else (None, None)
         final_q, final_qd = np.empty((self.nsim, n)), np.empty((self.nsim, n))
-        window = steps - int(round(SETTLE_WINDOW * steps))
-        settle = np.zeros(self.nsim) if self.goal is not None else None
+        start = max(0, steps - math.ceil(tail * steps) - 1)   # a sample more than the tail
+        errors = None if self.goal is None else np.empty((steps + 1 - start, self.nsim))
         clock, times = b.bind("time").reshape(-1), np.empty(steps + 1)   # MuJoCo's own time
         for k in range(steps + 1):
             times[k] = t = clock[np.argmax(self.active)] / self.maps.gamma
@@ -157,17 +152,17 @@ class _Ticks:
             final_q[self.active], final_qd[self.active] = q[self.active], qd[self.active]
             if self.record:
                 qs[k], qds[k] = q, qd
-            if settle is not None and k >= window:
-                settle = np.maximum(settle, np.max(np.abs(q - self.goal), axis=1))
+            if errors is not None and k >= start:
+                errors[k - start] = np.max(np.abs(q - self.goal), axis=1)
             if k == steps or not self.active.any():
                 break
             ctrl[:] = self.inputs(t, q, qd) / self.maps.s_u
             b.step(np.flatnonzero(self.active))
             self.check_warnings(t, clock[np.argmax(self.active)] / self.maps.gamma)
-        if settle is not None:
-            settle[self.status != "ok"] = np.nan
+        if errors is not None:
+            errors = errors[:max(0, k + 1 - start)]
         return BatchRun(times[:k + 1], qs, qds, final_q, final_qd,
-                        self.status.astype(str), self.at, self.cause, settle)
+                        self.status.astype(str), self.at, self.cause, errors)
 
     def check_state(self, q, qd, t):
         size = np.einsum("ij,ij->i", q, q) + np.einsum("ij,ij->i", qd, qd)

@@ -97,6 +97,7 @@ from ..sim import batch
 from ..sim.simulate import STATE_LIMIT
 from ..systems import SYSTEMS, lookup, morphing
 from . import pair
+from . import verdict as V
 from .study import _check_values
 from .. import distributed
 
@@ -242,9 +243,10 @@ def run_value(spec: BasinSpec, value: float | None) -> dict:
         q, qd = system.from_target(q, qd)
     run = batch.closed_loop(system, law, q, qd, spec.horizon, form=form,
                             family=spec.family if form == "morphed" else None,
-                            record=False, goal=np.zeros(q0.shape[1]), timestep=spec.timestep)
+                            record=False, goal=np.zeros(q0.shape[1]), tail=V.SETTLE_WINDOW,
+                            timestep=spec.timestep)
     codes = np.full(run_n, UNSETTLED)
-    codes[run.stabilized] = STABILIZED
+    codes[V.settled(run.t, run.goal_error, diverged=run.status != "ok")] = STABILIZED
     codes[run.status == "diverged"] = DIVERGED
     codes[run.status == "invalid"] = INVALID
     causes = collections.Counter(c.rsplit(" at t = ", 1)[0] for c in run.cause if c)
@@ -434,7 +436,7 @@ def summarize(spec: BasinSpec, base, values, results: dict, seconds: float) -> d
            "ranges": [list(r) for r in spec.ranges], "grid": spec.grid,
            "states": spec.grid ** 2, "horizon": spec.horizon, "timestep": dt,
            "timestep_dimensionless": dt / base.scaling().gamma,
-           "settle_band": batch.SETTLE_BAND, "settle_window": batch.SETTLE_WINDOW,
+           "settle_band": V.SETTLE_BAND, "settle_window": V.SETTLE_WINDOW,
            "distance": DISTANCE, "legend": LEGEND,
            "points": points, "target_fraction": target["stabilized_fraction"],
            "target_ok_fraction": target["ok_fraction"], "target_causes": target["causes"],

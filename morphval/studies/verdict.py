@@ -21,8 +21,33 @@ SETTLE_WINDOW = 0.2
 
 
 def error_to_goal(q, goal) -> np.ndarray:
-    """max over coordinates of |q - goal|, per sample."""
-    return np.max(np.abs(np.asarray(q) - np.asarray(goal, float)), axis=1)
+    """max over coordinates of |q - goal|, per sample (and per run: q (samples, [runs,] n))."""
+    return np.max(np.abs(np.asarray(q) - np.asarray(goal, float)), axis=-1)
+
+
+def window(t) -> np.ndarray:
+    """Which samples of the times ``t`` lie in the judged window: the last
+    ``SETTLE_WINDOW`` of the run, t >= t_end - SETTLE_WINDOW (t_end - t_0)."""
+    t = np.asarray(t, float)
+    return t >= t[-1] - SETTLE_WINDOW * (t[-1] - t[0])
+
+
+def settled(t, errors, *, diverged):
+    """The judgement on errors to the goal: ``errors`` (k,) for one run or (k, runs) for a
+    batch, the error at each of the last k samples of ``t``, k covering the ``window``;
+    ``diverged`` (a bool or one per run) for a run that failed or stopped early. A bool,
+    or a boolean array per run."""
+    t, errors = np.asarray(t, float), np.asarray(errors, float)
+    failed = np.asarray(diverged, bool)
+    if len(t) == 0:
+        return np.zeros(failed.shape, bool) if failed.ndim else False
+    inside = window(t)
+    skipped = len(t) - len(errors)
+    if skipped < 0 or inside[:skipped].any():
+        raise ValueError(f"errors of the last {len(errors)} of {len(t)} samples do not cover "
+                         f"the window ({np.count_nonzero(inside)} samples)")
+    within = np.all(errors[inside[skipped:]] <= SETTLE_BAND, axis=0) & ~failed
+    return within if within.ndim else bool(within)
 
 
 def stabilized(t, q, goal, *, diverged: bool) -> bool:
@@ -30,9 +55,7 @@ def stabilized(t, q, goal, *, diverged: bool) -> bool:
     a run that stopped before its duration."""
     if diverged or len(t) == 0:
         return False
-    err = error_to_goal(q, goal)
-    window = t >= t[-1] - SETTLE_WINDOW * (t[-1] - t[0])
-    return bool(np.all(err[window] <= SETTLE_BAND))
+    return settled(t, error_to_goal(q, goal), diverged=False)
 
 
 def settling_time(t, q, goal) -> float:
