@@ -23,31 +23,40 @@ from .base import Controller, ControllerSingularity
 
 #: (system name, law name) -> factory(system, form, gains=None, **options) -> Controller
 _REGISTRY: dict[tuple[str, str], Callable] = {}
-#: law name -> (factory, the system names it does not serve): laws for any system
-_ANY: dict[str, tuple[Callable, frozenset]] = {}
+#: law name -> (factory, serves(System subclass) -> bool): laws for any system
+_ANY: dict[str, tuple[Callable, Callable]] = {}
 #: ``register(ANY, name)``: a law written for every system (e.g. ``lqr``)
 ANY = None
 
 
-def register(system: str | None, name: str, *, unless=()):
+def register(system: str | None, name: str, *, serves=None):
     """Decorate ``factory(system, form, gains=None, **options) -> Controller``: the law
-    ``name`` of the system called ``system``, or of every system but those ``unless``
-    names when ``system`` is ``ANY`` (a system's own law of that name comes first)."""
+    ``name`` of the system called ``system``, or, when ``system`` is ``ANY``, of every
+    system class for which ``serves(cls)`` is true (None: every one), judged by what the
+    system declares, never by its name (a system's own law of that name comes first)."""
     def decorate(factory):
         if system is ANY:
-            _ANY[name] = (factory, frozenset(unless))
+            _ANY[name] = (factory, serves or (lambda cls: True))
         else:
             _REGISTRY[(system, name)] = factory
         return factory
     return decorate
 
 
-def _factory(system: str, name: str):
-    """The factory of law ``name`` for the system called ``system``, or None."""
-    if (system, name) in _REGISTRY:
-        return _REGISTRY[(system, name)]
-    factory, unless = _ANY.get(name, (None, ()))
-    return None if system in unless else factory
+def _factory(system, name: str):
+    """The factory of law ``name`` for ``system`` (a System subclass, or the name of a
+    known one), or None."""
+    key = system if isinstance(system, str) else system.name
+    if (key, name) in _REGISTRY:
+        return _REGISTRY[(key, name)]
+    factory, serves = _ANY.get(name, (None, None))
+    if factory is None:
+        return None
+    if isinstance(system, str):
+        from morphval.systems import SYSTEMS
+
+        system = SYSTEMS.get(system)
+    return factory if system is not None and serves(system) else None
 
 
 def available(system: str) -> list[str]:
@@ -77,7 +86,7 @@ def make(name: str | None, system, form: str = "full", gains=None, **options) ->
     if name is None:
         raise InputError("controller", f"{system.name} has no default control law; known: "
                          f"{', '.join(available(system.name)) or 'none'}")
-    factory = _factory(system.name, name)
+    factory = _factory(type(system), name)
     if factory is None:
         known = available(system.name)
         close = difflib.get_close_matches(str(name), known, n=1)

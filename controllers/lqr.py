@@ -28,7 +28,8 @@ u = u_N / s_u, so K = s_u^-1 K_n T, which is also the LQR of the full linearizat
 with weights T^T Q T and s_u R s_u (the cost only gains the clock's factor 1/gamma).
 
 Registered as ``lqr`` for every system (``controllers.ANY``: the package's and those a
-system file loads) but ``NOT_STABILIZABLE``.
+system file loads) that declares itself ``stabilizable`` (``System.stabilizable``, true
+unless a system says otherwise, as the acrobot does).
 """
 from __future__ import annotations
 
@@ -46,12 +47,6 @@ from .base import Controller
 #: |G(q*)| above this, relative to |dG/dq| (one unit of displacement), is no equilibrium:
 #: the thesis systems' upright leaves 1e-16 (sin(pi) in the arms' full forms)
 EQUILIBRIUM_RTOL = 1e-9
-
-#: systems without an LQR at the upright: acrobot_target (a free cart, torque on the
-#: pole) conserves its horizontal momentum, its linearization has controllability
-#: rank 2 of 4 (singular values 2.9, 2.9, 1.6e-16, 5.9e-17), so no Riccati solution
-#: stabilizes it; without a morphed law the acrobot is left out too
-NOT_STABILIZABLE = ("acrobot", "acrobot_target")
 
 
 def _diagonal(name: str, value) -> tuple | None:
@@ -204,4 +199,4 @@ def _factory(system, form, gains=None, family=None):
     return LQR(system, form, gains or LQRWeights(), family)
 
 
-register(ANY, "lqr", unless=NOT_STABILIZABLE)(_factory)
+register(ANY, "lqr", serves=lambda cls: cls.stabilizable)(_factory)

@@ -330,7 +330,9 @@ def cmd_lqr(args) -> int:
 
 def cmd_basin(args) -> int:
     """``basin``: exit 0 when the basins ran and were written, whatever they show (a law
-    that stabilizes nothing is a result, not a failure); 2 on bad input."""
+    that stabilizes nothing is a result, not a failure), 1 when no state of any basin
+    ended ok (nothing to read but the causes); 2 on bad input (a timestep above the
+    closed loop's bar among it)."""
     from .studies import basin
 
     check_names([args.system])
@@ -350,7 +352,7 @@ def cmd_basin(args) -> int:
                       scheduler=args.scheduler)
     name = f"{doc['system']}_{doc['family']}_basin"
     emit(doc, args.json, basin.table(doc) + f"\nwritten to {args.out}/ ({name}.json, .png)")
-    return EXIT_OK
+    return EXIT_OK if doc["ended_ok"] else EXIT_FAILED
 
 
 def cmd_render(args) -> int:

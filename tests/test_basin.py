@@ -109,12 +109,15 @@ def test_distance_and_order():
     a = np.array([[True, True], [False, False]])
     assert B.distance(a, a) == 0.0
     assert B.distance(a, ~a) == 1.0
-    assert B.distance(np.zeros((2, 2), bool), np.zeros((2, 2), bool)) == 0.0   # both empty
+    assert B.distance(np.zeros((2, 2), bool), np.zeros((2, 2), bool)) is None  # both empty
+    assert B.distance(a, np.zeros((2, 2), bool)) == 1.0     # one empty beside one that is not
     assert B.distance(a, np.array([[True, False], [False, False]])) == pytest.approx(0.5)
     assert B.distance(["ss", "dd"], ["sd", "oo"]) == pytest.approx(0.5)
     points = [{"value": v, "distance_to_target": 3.0 * v ** -2} for v in (10.0, 100.0, 1000.0)]
     assert B.fitted_order(points) == pytest.approx(2.0)
     assert B.fitted_order(points[:1] + [{"value": 50.0, "distance_to_target": 0.0}]) is None
+    assert B.fitted_order(points + [{"value": 1e4, "distance_to_target": None}]) == \
+        pytest.approx(2.0)                                   # a null distance is left out
 
 
 def test_plot_and_table(rotary, tmp_path):
@@ -197,3 +200,76 @@ def test_ten_thousand_states_ten_values():
     """The issue's size: 10^4 states x 10 values (see the module docstring for times)."""
     doc = B.basin("rotary_pendulum", grid=100)
     assert doc["states"] == 10_000 and len(doc["points"]) == 10
+
+
+# ---- two empty basins are no agreement; a timestep too coarse is refused ---------------
+#: every state beyond the shaping law's singular band (|theta0| > 1.16 rad, the rotary
+#: pendulum's and the cart's alike) crosses it within the first swing (by t/gamma = 30)
+SINGULAR_BOX = dict(values=[10.0, 100.0], grid=2, ranges=((-1.0, 1.0), (1.45, 1.5)),
+                    horizon=30.0)
+
+
+def test_two_empty_basins_have_a_null_distance_with_the_reason():
+    doc = B.basin("rotary_pendulum", **SINGULAR_BOX)
+    assert doc["target_fraction"] == 0.0 and doc["target_ok_fraction"] == 0.0
+    for p in doc["points"]:
+        assert p["stabilized_fraction"] == 0.0 and p["ok_fraction"] == 0.0
+        assert p["distance_to_target"] is None and p["distance_reason"] == B.EMPTY
+        assert "singular" in next(iter(p["causes"]))
+    assert doc["ended_ok"] is False and doc["fitted_order"] is None
+    json.dumps(doc, allow_nan=False)
+    text = B.table(doc)
+    assert "nothing ended ok" in text and B.EMPTY in text
+
+
+def test_cli_exits_1_when_nothing_ended_ok(capsys, tmp_path):
+    (lo_x, hi_x), (lo_a, hi_a) = SINGULAR_BOX["ranges"]
+    code, out, _ = run(capsys, "basin", "rotary_pendulum", "--values", "10,100", "--grid", "2",
+                       f"--ranges={lo_x},{hi_x},{lo_a},{hi_a}", "--horizon", "30",
+                       "--out", str(tmp_path), "--json", "--quiet")
+    doc = json.loads(out)
+    assert code == 1 and not doc["ended_ok"]
+    assert [p["distance_to_target"] for p in doc["points"]] == [None, None]
+
+
+def test_a_timestep_beyond_the_closed_loops_bar_is_refused(capsys, tmp_path):
+    """The issue's run: 1 s is 6.75 t/gamma (gamma = sqrt(l/g) = 0.148 s), beyond RK4's
+    h |lambda| = 2.785 at the natural frequency 1 per t/gamma (the rotary pendulum's
+    closed loop is slower: its fastest mode 0.395 per t/gamma), so at most 0.412 s."""
+    with pytest.raises(InputError) as info:
+        B.basin("rotary_pendulum", timestep=1.0, grid=4, values=[10.0, 100.0])
+    assert info.value.name == "timestep" and "at most 0.412 s" in str(info.value)
+    code, out, err = run(capsys, "basin", "rotary_pendulum", "--timestep", "1", "--grid", "4",
+                         "--values", "10,100", "--out", str(tmp_path))
+    assert code == 2 and "timestep" in err and out == "" and len(err.strip().splitlines()) == 1
+
+
+def test_the_bar_is_the_fastest_closed_loop_mode_and_passes_the_measured_defaults():
+    """Each default timestep (measured against 1 ms: module docstrings of the systems) is
+    below the bar, and the bar follows the law: the pendubot's IDA-PBC has modes far
+    faster than the natural frequency (57 per t/gamma on the morphed law at its base)."""
+    from morphval.systems import lookup
+
+    for name in ("rotary_pendulum", "pendubot", "two_link"):
+        spec, base = B._spec(name, None, None, None, None, None, None, True)
+        values = list(base.reference() * np.logspace(*B.defaults(name).decades, B.DEFAULT_VALUES))
+        B.check_timestep(spec, base, values)         # no InputError
+        omega, _ = B.fastest_rate(spec, values)
+        assert spec.timestep / base.scaling().gamma * omega <= B.RK4_BOUND
+    spec, base = B._spec("pendubot", None, None, None, None, None, None, True)
+    omega, where = B.fastest_rate(spec, [2.0])
+    assert omega > 10 and where == "the target"
+    gamma = lookup("pendubot")().scaling().gamma
+    with pytest.raises(InputError):
+        B.check_timestep(B._spec("pendubot", None, None, None, None,
+                                 1.01 * B.RK4_BOUND * gamma / omega, None, True)[0], base, [2.0])
+
+
+def test_a_system_without_declared_basin_settings_gets_the_defaults():
+    from morphval.systems import BasinSettings, lookup
+
+    cls = lookup("three_link")
+    assert cls.basin == BasinSettings() and "basin" not in vars(cls)
+    d = B.defaults("three_link")
+    assert d.horizon == cls.closed_loop_horizon and d.timestep is None
+    assert B.defaults("rotary_pendulum") is lookup("rotary_pendulum").basin

@@ -29,60 +29,36 @@ random states and two times on the analytic equations, which the cross-check hol
 MuJoCo's at 1e-12; the thesis's three laws and systems are odd to 8e-15), only half the
 states run: the map is bitwise the full run's (``tests/test_basin.py``), at half the cost.
 
-The defaults (``DEFAULTS``), each measured on 2 cores (``mujoco.batch``: 3.3-3.7 us per
-model step when the machine is otherwise idle):
+The defaults are each system's own ``System.basin`` (``systems.base.BasinSettings``),
+declared with their measurements in the system's module (rotary_pendulum, pendubot,
+two_link); a system that declares none gets the ``BasinSettings`` defaults: +-5 reference
+lengths and +-1.5 rad, its ``closed_loop_horizon``, its models' timestep and 10^0.5 to
+10^2.5 reference lengths.
 
-* **rotary_pendulum** (controlled Lagrangian -> cart_pole). The basin is a band
-  |theta0| < theta_c at every rho0 (measured to +-100), theta_c ~ 1.16 rad, where the
-  shaping law's denominator alpha - beta^2 (kappa+1) cos^2(theta)/lambda vanishes:
-  outside it the run crosses the singularity. Box rho in [-10, 10], theta in [-1.5, 1.5].
-  *Horizon 450 t/gamma*: the slowest closed-loop mode is -0.023 per t/gamma (43 t/gamma);
-  on a 21 x 21 grid the cart's stabilized fraction is 0.7 % at 150, 25 % at 300, 53 % at
-  350, 71.4 % at 400 and the same at 450, 500, 600 and 800 (likewise at R = 1 m and
-  0.3 m; the box's rho range does not move the plateau: +-3, +-5, +-10 all reach it at
-  400); 450 is 1.125 times the plateau's start. *Timestep 30 ms* (0.20 t/gamma): against
-  the models' 1 ms, on 57 states around the band's edge (theta0 0.4-1.3, rho0 -10, 0, 10)
-  and 21 states across it, the verdicts differ only in that the edge moves in, 1.16 rad
-  at 1 ms, 1.155 at 10 ms, 1.145 at 20 ms, 1.13 at 30 ms, identically for the cart and
-  for R = 1 m (at 30 ms the edge is at 1.134 rad for the cart and for R = 0.8 to 200 m
-  to a 0.5 mrad sweep's resolution), so 1 - IoU is unchanged; at 50 ms the sampled loop
-  fails. Below R ~ 1 m a 30 ms hold changes the arm's verdicts
-  (R = 0.45 m: 13 of 21 edge states), so the default values start at 5 l: R = 5 l to
-  500 l (1.08 to 108 m). Smaller arms need ``timestep=0.001``: at the models' 1 ms the
-  band's edge (rho0 = 0, a 0.02 rad sweep) is at 0.56, 0.82, 1.04, 1.14 and 1.16 rad for
-  R = 0.1, 0.15, 0.215, 0.3 and 0.45 m, the cart's at 1.16: the arm's basin is the
-  cart's to 0.02 rad from R = 0.3 m (1.4 l) up, and shrinks below it.
-* **pendubot** (IDA-PBC -> cart_pole). The full law's slowest mode is -0.002 +- 0.061 i
-  per t/gamma at L1 = 2 m (time constant ~500 t/gamma, the scenarios' "113 s"): from
-  every start it settles only after 2100-2400 t/gamma (six starts at 1 ms over 3000
-  t/gamma), so *horizon 4000 t/gamma* (its settle error at 3200 was 0.0137 against the
-  band's 0.02; 4000 leaves a factor ~3). The law is stiff (modes of 16-22 per t/gamma):
-  *timestep 5 ms* gives the verdicts of 1 ms on 36 states at L1 = 2 m (3200 t/gamma) and
-  on 64 at L1 = 7.15 m (4000), 10 ms does not (82 of 121 runs change). Box rho in
-  [-5, 5], theta in [-1.5, 1.5] (the desired mass matrix is positive definite only for
-  |q2| < 1.24 rad at L1 = 2 m); values L1 = 4 to 40 L2 (1.99 to 19.9 m); *grid 8*, as
-  each basin costs ~180 000 ticks of ~0.3 ms of Python however few states run (the
-  default run: 376 s). The morphed law 5.2.31 stabilizes no state off the goal.
-* **two_link** (robust -> cart_pole_fa). Fully actuated, the robust law stabilizes the
-  whole box rho in [-5, 5], theta in [-3, 3] at every L1 from 0.5 m (the tip family's
-  least) and on the target; at coarse steps large errors fail where they do not at 1 ms
-  (|rho0| = 40 at L1 = 0.5 m and 30 ms), so the box stays at +-5. *Horizon 450 t/gamma*:
-  the morphed law is the slow one (-0.0185 per t/gamma); on 21 x 21 states at 60 ms the
-  cart's fraction is 65 % at 340, 86 % at 360 and 100 % from 380 (L1 = 100 m: 100 % from
-  340). *Timestep 60 ms* (0.19 t/gamma): the verdicts of 1 ms on 21 states at L1 = 0.5,
-  1, 10, 100 m and on the target (also at 50 and 80 ms); at 100 ms L1 = 1 m fails.
-  Values L1 = 0.5 to 100 m.
+**Empty basins.** Where neither the original nor the target stabilized any state the
+stabilized sets are both empty and 1 - IoU is 0/0: the distance is null with its reason
+(``EMPTY``), never 0, for two empty basins are no agreement. A run in which no state of
+any basin ended ok (every one diverged or left its model's validity) says so
+(``ended_ok`` false; ``morphval basin`` exits 1).
 
-10^4 states x 10 values (and the target's), measured: rotary_pendulum 485 s, two_link
-497 s (35-47 s per basin; up to 60 s while other work shared the cores). The pendubot at
-its settled horizon cannot: 10^4 states at L1 = 2 m took 235 s for 400 t/gamma (52 s for
-the first 100, in which a third diverge, then 61 s per 100), so ~2400 s for 4000 t/gamma
-per value whose law holds, six of its ten: ~4 hours (extrapolated). Hence its grid of 8;
-a shorter ``horizon`` is quick but settles nothing off the goal (read ``ok_fraction``).
+**The timestep's bar.** The batch holds the law over each MuJoCo step of the models'
+RK4, whose stability region reaches h |lambda| = 2.785 on the negative real axis (2 sqrt 2
+on the imaginary): a step h (in t/gamma) beyond ``RK4_BOUND`` / omega, omega the fastest
+rate of the closed loop, amplifies that mode whatever the law. omega is the largest
+|eigenvalue| of the closed loop's Jacobian at the goal (``pair.closed_loop_jacobian``,
+the law on the form's equations), over the target and every growth value, and at least 1:
+the natural frequency sqrt(g/l) of the pendulum, which is 1 per t/gamma (gamma =
+sqrt(l/g)). A timestep above the bar is refused before any run (``errors.InputError``:
+``basin rotary_pendulum --timestep 1`` is 6.75 t/gamma, the bar 0.41 s). The bar is
+necessary, not sufficient: the measured defaults sit well below it (the rotary
+pendulum's 30 ms is 0.20 t/gamma against its 2.785; the pendubot's 5 ms is 0.022 t/gamma,
+h omega = 1.3 with omega = 57 on the morphed law, and 10 ms, h omega = 2.5, passes the
+bar but changes verdicts), and a step below it can still change verdicts.
 """
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
 import os
 import time
@@ -95,7 +71,7 @@ from ..checks import morph
 from ..errors import InputError, choice, integer, jsonable, output_dir, real
 from ..sim import batch
 from ..sim.simulate import STATE_LIMIT
-from ..systems import SYSTEMS, lookup, morphing
+from ..systems import SYSTEMS, BasinSettings, lookup, morphing
 from . import pair
 from . import verdict as V
 from .study import _check_values
@@ -106,40 +82,20 @@ STABILIZED, UNSETTLED, DIVERGED, INVALID = "s", "o", "d", "i"
 LEGEND = {STABILIZED: "stabilized (ended ok, within the settle band over the last fifth)",
           UNSETTLED: "ended ok but not settled within the horizon",
           DIVERGED: "diverged", INVALID: "invalid (left its model's validity)"}
-#: default states per axis: 30 x 30 = 900 states per value
-DEFAULT_GRID = 30
 #: the most states per axis (10^6 states per value)
 MAX_GRID = 1000
 #: default number of growth values
 DEFAULT_VALUES = 10
 #: the keys of one point (the first three are the contract)
-POINT_KEYS = ("value", "stabilized_fraction", "distance_to_target", "ok_fraction", "causes",
-              "mirrored", "runs", "seconds", "basin")
+POINT_KEYS = ("value", "stabilized_fraction", "distance_to_target", "distance_reason",
+              "ok_fraction", "causes", "mirrored", "runs", "seconds", "basin")
 DISTANCE = ("1 - IoU: 1 - |A & B| / |A | B| of the sets A, B of stabilized initial states "
-            "on the common grid (0 when both are empty: the basins agree)")
-
-
-@dataclass(frozen=True)
-class Defaults:
-    """A system's measured basin settings (module docstring)."""
-
-    #: (lo, hi) of the target's position-like coordinate and of its angle
-    ranges: tuple
-    #: closed-loop horizon, t/gamma
-    horizon: float
-    #: the models' timestep for the batch [s] (None: the model's own)
-    timestep: float | None
-    #: default growth values: reference length * logspace(*decades, DEFAULT_VALUES)
-    decades: tuple
-    #: default states per axis
-    grid: int = DEFAULT_GRID
-
-
-DEFAULTS = {
-    "rotary_pendulum": Defaults(((-10.0, 10.0), (-1.5, 1.5)), 450.0, 0.03, (0.7, 2.7)),
-    "pendubot": Defaults(((-5.0, 5.0), (-1.5, 1.5)), 4000.0, 0.005, (0.6, 1.6), 8),
-    "two_link": Defaults(((-5.0, 5.0), (-3.0, 3.0)), 450.0, 0.06, (-0.3, 2.0)),
-}
+            "on the common grid (null when both are empty: no basin to compare)")
+#: the reason of a null distance
+EMPTY = ("no state stabilized on either side (the original's basin and the target's are "
+         "both empty): 1 - IoU is 0/0, no agreement")
+#: RK4's stability bound h |lambda| on the negative real axis (module docstring)
+RK4_BOUND = 2.785
 #: a closed loop counts as odd (the mirrored state's verdict is the state's) when
 #: |f(-x) + f(x)| <= ODD_TOLERANCE max(1, |f(x)|) at ODD_STATES random states and two
 #: times: the thesis's systems and laws are odd to 8e-15 (measured)
@@ -277,17 +233,18 @@ def stabilized_set(basin_rows) -> np.ndarray:
     return np.array([[c == STABILIZED for c in row] for row in basin_rows], bool)
 
 
-def distance(a, b) -> float:
-    """``DISTANCE`` between two maps (or boolean arrays) on one grid."""
+def distance(a, b) -> float | None:
+    """``DISTANCE`` between two maps (or boolean arrays) on one grid; None where both
+    stabilized sets are empty (``EMPTY``)."""
     a = a if isinstance(a, np.ndarray) else stabilized_set(a)
     b = b if isinstance(b, np.ndarray) else stabilized_set(b)
     union = np.count_nonzero(a | b)
-    return 0.0 if union == 0 else 1.0 - np.count_nonzero(a & b) / union
+    return None if union == 0 else 1.0 - np.count_nonzero(a & b) / union
 
 
 def fitted_order(points) -> float | None:
-    """morph.fit_order over the points with distance > 0; None with fewer than two."""
-    good = [p for p in points if p["distance_to_target"] > 0]
+    """morph.fit_order over the points with a distance > 0; None with fewer than two."""
+    good = [p for p in points if (p["distance_to_target"] or 0.0) > 0]
     if len(good) < 2 or len({p["value"] for p in good}) < 2:
         return None
     order = morph.fit_order([p["value"] for p in good], [p["distance_to_target"] for p in good])
@@ -295,13 +252,45 @@ def fitted_order(points) -> float | None:
 
 
 # ---- arguments --------------------------------------------------------------
-def defaults(system: str) -> Defaults:
-    """The measured defaults of ``system``; a system without (one of your own): +-5
-    reference lengths and +-1.5 rad, its study horizon, its models' timestep, 10^0.5 to
-    10^2.5 reference lengths."""
+def defaults(system: str) -> BasinSettings:
+    """The basin settings ``system`` declares (``System.basin``), a horizon left None
+    being its ``closed_loop_horizon``."""
     cls = lookup(system)
-    return DEFAULTS.get(system, Defaults(((-5.0, 5.0), (-1.5, 1.5)), cls.closed_loop_horizon,
-                                         None, (0.5, 2.5)))
+    d = cls.basin
+    return d if d.horizon is not None else dataclasses.replace(d, horizon=cls.closed_loop_horizon)
+
+
+def fastest_rate(spec: BasinSpec, values) -> tuple[float, str]:
+    """(omega, where): the largest |eigenvalue| [per t/gamma] of the closed loop's Jacobian
+    at the goal over the target and every growth value, at least 1 (the natural
+    frequency sqrt(g/l) in t/gamma); a closed loop whose law cannot be linearized at the
+    goal (singular, non-finite) counts as the natural frequency."""
+    best, where = 1.0, "the natural frequency sqrt(g/l)"
+    name = lookup(spec.system).growth_parameter
+    for value in [None] + list(values):
+        system, form, law = _closed_loops(spec, value)
+        try:
+            J = pair.closed_loop_jacobian(system, form, law, spec.family if value is None else None)
+            rate = float(np.max(np.abs(np.linalg.eigvals(J))))
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+            continue
+        if math.isfinite(rate) and rate > best:
+            best = rate
+            where = "the target" if value is None else f"{name} = {value:.4g}"
+    return best, where
+
+
+def check_timestep(spec: BasinSpec, base, values) -> None:
+    """An InputError where the models' timestep h exceeds the bar ``RK4_BOUND`` / omega
+    (module docstring), omega from ``fastest_rate``, before any basin runs."""
+    dt = spec.timestep if spec.timestep is not None else _model_timestep(base)
+    gamma = base.scaling().gamma
+    omega, where = fastest_rate(spec, values)
+    if dt / gamma * omega > RK4_BOUND:
+        raise InputError("timestep", f"{dt:g} s is {dt / gamma:.3g} t/gamma, {dt / gamma * omega:.3g} "
+                         f"times the closed loop's fastest time constant (1/{omega:.3g} t/gamma, "
+                         f"at {where}; gamma = {gamma:.4g} s): beyond h |lambda| = {RK4_BOUND} "
+                         f"the models' RK4 step amplifies it; at most {RK4_BOUND * gamma / omega:.3g} s")
 
 
 def _ranges(ranges) -> tuple:
@@ -358,7 +347,7 @@ def basin(system: str, *, values=None, grid: int | None = None, controller: str 
     """The basins of ``system`` at each growth value and of its target; the JSON document
     of ``morphval basin`` (module docstring).
 
-    ``values``: growth values [m] (default: the system's, ``DEFAULTS``), positive, finite,
+    ``values``: growth values [m] (default: the system's, ``System.basin``), positive, finite,
     distinct; ``grid``: states per axis, 2 to ``MAX_GRID`` (default: the system's);
     ``controller``: a law registered for the system with dimensionless and morphed forms
     (default: the system's); ``horizon``: t/gamma (> 0); ``timestep``: the models'
@@ -374,6 +363,7 @@ def basin(system: str, *, values=None, grid: int | None = None, controller: str 
     if values is None:
         values = list(base.reference() * np.logspace(*d.decades, DEFAULT_VALUES))
     values = _check_values("values", values, base, spec.family, least=1)
+    check_timestep(spec, base, values)
     if out is not None:
         out = output_dir("out", out)
     if progress is not None and not callable(progress):
@@ -396,7 +386,7 @@ def basin(system: str, *, values=None, grid: int | None = None, controller: str 
             text = (f"  {label}: stabilized {100 * result['stabilized_fraction']:.1f} %, "
                     f"ended ok {100 * result['ok_fraction']:.1f} %")
             if job[1] is not None and None in results:
-                text += f", 1 - IoU {distance(result['basin'], results[None]['basin']):.3g}"
+                text += f", 1 - IoU {_number(distance(result['basin'], results[None]['basin']))}"
             say(text + f" ({result['seconds']:.1f} s)")
 
         if scheduler is not None:
@@ -426,6 +416,7 @@ def summarize(spec: BasinSpec, base, values, results: dict, seconds: float) -> d
     for v in values:
         r = dict(results[v])
         r["distance_to_target"] = distance(r["basin"], target["basin"])
+        r["distance_reason"] = EMPTY if r["distance_to_target"] is None else None
         points.append({k: r[k] for k in POINT_KEYS})
     coords = cls.target.dimensionless_coordinates
     dt = spec.timestep if spec.timestep is not None else _model_timestep(base)
@@ -442,6 +433,7 @@ def summarize(spec: BasinSpec, base, values, results: dict, seconds: float) -> d
            "target_ok_fraction": target["ok_fraction"], "target_causes": target["causes"],
            "target_basin": target["basin"], "target_seconds": target["seconds"],
            "target_mirrored": target["mirrored"],
+           "ended_ok": any(r["ok_fraction"] > 0 for r in results.values()),
            "fitted_order": fitted_order(points), "seconds": seconds}
     return jsonable(doc)
 
@@ -467,8 +459,9 @@ def plot(doc: dict, path: str) -> None:
     colors = ("#2ca02c", "#d9d9d9", "#d62728", "#ff9f1c")
     cmap = ListedColormap(colors)
     panels = [(f"{doc['parameter']} = {p['value']:.3g} {doc['parameter_unit']}", p["basin"],
-               p["stabilized_fraction"], p["distance_to_target"]) for p in doc["points"]]
-    panels.append((f"target {doc['target']}", doc["target_basin"], doc["target_fraction"], None))
+               p["stabilized_fraction"], f", 1-IoU {_number(p['distance_to_target'], '.2g')}")
+              for p in doc["points"]]
+    panels.append((f"target {doc['target']}", doc["target_basin"], doc["target_fraction"], ""))
     cols = min(len(panels), 6)
     rows = math.ceil(len(panels) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(2.3 * cols, 2.4 * rows + 0.7), squeeze=False,
@@ -481,7 +474,7 @@ def plot(doc: dict, path: str) -> None:
         image = np.array([[order.index(c) for c in row] for row in rows_])
         ax.imshow(image, cmap=cmap, vmin=-0.5, vmax=len(order) - 0.5, origin="lower",
                   extent=(x_lo - hx, x_hi + hx, y_lo - hy, y_hi + hy), aspect="auto", interpolation="nearest")
-        sub = f"{100 * frac:.0f} % stabilized" + ("" if dist is None else f", 1-IoU {dist:.2g}")
+        sub = f"{100 * frac:.0f} % stabilized{dist}"
         ax.set_title(f"{title}\n{sub}", fontsize=8)
         ax.tick_params(labelsize=7)
     for ax in axes[-1]:
@@ -509,10 +502,20 @@ def table(doc: dict) -> str:
              f"{head:>12}{'stabilized':>12}{'ended ok':>10}{'1 - IoU':>10}"]
     for p in doc["points"]:
         lines.append(f"{p['value']:>12.4g}{100 * p['stabilized_fraction']:>11.1f}%"
-                     f"{100 * p['ok_fraction']:>9.1f}%{p['distance_to_target']:>10.3g}")
+                     f"{100 * p['ok_fraction']:>9.1f}%{_number(p['distance_to_target']):>10}")
     lines.append(f"{'target':>12}{100 * doc['target_fraction']:>11.1f}%"
                  f"{100 * doc['target_ok_fraction']:>9.1f}%")
+    if any(p["distance_to_target"] is None for p in doc["points"]):
+        lines.append(f"1 - IoU -: {EMPTY}")
+    if not doc["ended_ok"]:
+        lines.append("nothing ended ok: every state of every basin diverged or left its "
+                     "model's validity (causes in the JSON)")
     order = doc["fitted_order"]
     lines.append("fitted order of 1 - IoU: " + ("- (fewer than two values with distance > 0)"
                                                 if order is None else f"{order:.3f}"))
     return "\n".join(lines)
+
+
+def _number(x, spec: str = ".3g") -> str:
+    """A distance as text: "-" for null."""
+    return "-" if x is None else format(x, spec)

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 import controllers
 
 from ..sim.simulate import simulate
@@ -54,3 +56,24 @@ def run_pair(base: System, value: float | None, family: str | None, q0, qd0, dur
     laws = held_laws(controller, base, original, family) if closed_loop else (None, None)
     return (run_original(original, q0, qd0, duration, laws[0]),
             run_target(base, family, q0, qd0, duration, laws[1]))
+
+
+#: central-difference step of ``closed_loop_jacobian`` (the states are O(1) near the goal)
+JACOBIAN_STEP = 1e-6
+
+
+def closed_loop_jacobian(system: System, form: str, law, family: str | None = None,
+                         step: float = JACOBIAN_STEP) -> np.ndarray:
+    """d/dx of the closed loop x' = (q', q''(q, q', law(0, q, q'))) of ``form`` at the
+    goal x = 0 (the studies' goal in the dimensionless and morphed forms) by central
+    differences: its eigenvalues are the closed loop's modes there."""
+    acc = system.equations(form, family=family).accelerations
+    n = len(system.form_coordinates(form))
+    x0 = np.zeros(2 * n)
+
+    def f(x):
+        q, qd = x[:n], x[n:]
+        return np.concatenate([qd, acc(q, qd, law(0.0, q, qd))])
+
+    steps = step * np.eye(2 * n)
+    return np.column_stack([(f(x0 + h) - f(x0 - h)) / (2 * step) for h in steps])

@@ -72,8 +72,6 @@ from . import study as ST
 
 #: an eigenvalue at most this times the largest magnitude counts as zero
 PD_TOLERANCE = 1e-9
-#: finite-difference step of the closed-loop linearization
-JACOBIAN_STEP = 1e-6
 #: angles sampled (on [0, pi]) before refining the edge of M_d's positive-definite interval
 ANGLE_GRID = 361
 #: growth values sampled for the interval of P where M_d is positive definite, over
@@ -199,17 +197,8 @@ def pd_half_width(mass_at) -> float:
 
 def spectral_abscissa(original, law) -> float:
     """max Re eig of the dimensionless closed loop's Jacobian at the equilibrium (central
-    differences of the equations of motion under ``law``)."""
-    acc = original.equations("dimensionless").accelerations
-    n = len(original.dimensionless_coordinates)
-    x0 = np.concatenate(original.from_target(np.zeros(n), np.zeros(n)))
-
-    def f(x):
-        q, qd = x[:n], x[n:]
-        return np.concatenate([qd, acc(q, qd, law(0.0, q, qd))])
-
-    steps = JACOBIAN_STEP * np.eye(2 * n)
-    J = np.column_stack([(f(x0 + h) - f(x0 - h)) / (2 * JACOBIAN_STEP) for h in steps])
+    differences of the equations of motion under ``law``, ``pair.closed_loop_jacobian``)."""
+    J = pair.closed_loop_jacobian(original, "dimensionless", law)
     return float(np.max(np.linalg.eigvals(J).real))
 
 

@@ -39,7 +39,7 @@ def settled(t, errors, *, diverged):
     or a boolean array per run."""
     t, errors = np.asarray(t, float), np.asarray(errors, float)
     failed = np.asarray(diverged, bool)
-    if len(t) == 0:
+    if len(t) == 0 or failed.all():   # a batch whose every run failed may stop early
         return np.zeros(failed.shape, bool) if failed.ndim else False
     inside = window(t)
     skipped = len(t) - len(errors)

@@ -17,7 +17,7 @@ import os
 import pkgutil
 import sys
 
-from .base import FORMS, Framing, GrowthFamily, ParameterError, System
+from .base import FORMS, BasinSettings, Framing, GrowthFamily, ParameterError, System
 from ..errors import InputError
 
 class _Registry(dict):
@@ -167,5 +167,5 @@ def default_models() -> dict[str, str]:
 
 _discover()
 
-__all__ = ["FORMS", "SYSTEMS", "Framing", "GrowthFamily", "ParameterError", "System",
+__all__ = ["FORMS", "SYSTEMS", "BasinSettings", "Framing", "GrowthFamily", "ParameterError", "System",
            "default_models", "get", "load_file", "lookup", "morphing", "register"]

@@ -85,6 +85,7 @@ class BallArc(System):
     #: the contact variant's geom the ball rolls on
     track_geom = "arc"
     rolls = True
+    thesis = True
 
     @staticmethod
     def lagrangian(p):

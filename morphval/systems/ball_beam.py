@@ -75,6 +75,7 @@ class BallBeam(System):
     #: the contact variant's geom the ball rolls on
     track_geom = "beam"
     rolls = True
+    thesis = True
     reference_length = "R_o"
     reference_mass = "m"
     framing = Framing(moving=(("geom", "ball"),), anchors=((0.0, 0.0, 0.0),),

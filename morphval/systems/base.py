@@ -422,6 +422,24 @@ class Framing:
     front: tuple = ()
 
 
+@dataclass(frozen=True)
+class BasinSettings:
+    """A system's basin defaults (``studies.basin``): its value is the default of every
+    system that declares none; a system module declares its own where it measured them.
+
+    ``ranges``: (lo, hi) of the target's position-like dimensionless coordinate and of
+    its angle; ``horizon``: the closed loop's duration in t/gamma (None: the system's
+    ``closed_loop_horizon``); ``timestep``: the models' timestep [s] (None: the model's
+    own); ``decades``: the default growth values are the reference length times
+    ``logspace(*decades, 10)``; ``grid``: states per axis."""
+
+    ranges: tuple = ((-5.0, 5.0), (-1.5, 1.5))
+    horizon: float | None = None
+    timestep: float | None = None
+    decades: tuple = (0.5, 2.5)
+    grid: int = 30
+
+
 class System:
     """Base of every system: one subclass per physical system carries all its facts.
 
@@ -434,6 +452,13 @@ class System:
     MuJoCo model). Defining the subclass (with a ``name``) in a module of
     ``morphval.systems`` or in a file given to ``systems.load_file`` is all it
     takes for every command to know it.
+
+    Every fact a command needs of a system is a class attribute declared here with its
+    default (as dm_control's ``control.Task`` declares its hooks), so a new system has
+    them by definition and no module lists systems: ``default_controller`` and its
+    ``closed_loop_state`` and ``closed_loop_horizon``, ``basin`` (``BasinSettings``),
+    ``stabilizable`` (an LQR at the upright exists), ``thesis`` (one of the thesis's own,
+    which the report and the bench cover), ``rolls`` (the rolling monitors apply).
     """
 
     name: str = ""
@@ -465,6 +490,14 @@ class System:
     default_controller: str | None = None
     closed_loop_state: tuple[float, ...] = ()
     closed_loop_horizon: float = 60.0
+    #: the basins' default box, horizon, timestep, values and grid (``studies.basin``)
+    basin: BasinSettings = BasinSettings()
+    #: the linearization at the upright is stabilizable, so ``controllers.lqr`` serves
+    #: the system (False where the target's is not: the LQR's morph has no target law)
+    stabilizable: bool = True
+    #: one of the thesis's own systems (chapters 3-6): the report's LQR section and the
+    #: bench's start-up cross-check cover these; a system of one's own is not
+    thesis: bool = False
     #: a ball rolls on a track: the rolling monitors apply (``sim.monitors``), and the
     #: subclass writes ``ball_centre``, ``contact_normal``, ``on_track``, ``track_geom``
     #: and ``friction``

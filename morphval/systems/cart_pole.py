@@ -39,6 +39,7 @@ class CartPole(System):
     framing = Framing(moving=(("geom", "cart"), ("geom", "bob")), front=("rod", "bob"))
     default_controller = "controlled_lagrangian"
     closed_loop_state = (1.0, 0.3)
+    thesis = True
 
     @staticmethod
     def lagrangian(p, B=((1,), (0,))):

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import mjcf_util as mu
+from .base import BasinSettings
 from .cart_pole import CartPole
 from .planar_arm import PlanarArm, arm_params
 
@@ -40,6 +41,24 @@ class Pendubot(PlanarArm):
     actuated = ((1,), (0,))
     default_controller = "ida_pbc"
     closed_loop_state = (np.pi - 1.1, 1.1)
+    thesis = True
+    #: IDA-PBC -> cart_pole, measured on 2 cores. The full law's slowest mode is
+    #: -0.002 +- 0.061 i per t/gamma at L1 = 2 m (time constant ~500 t/gamma, the
+    #: scenarios' "113 s"): from every start it settles only after 2100-2400 t/gamma (six
+    #: starts at 1 ms over 3000 t/gamma), so *horizon 4000 t/gamma* (its settle error at
+    #: 3200 was 0.0137 against the band's 0.02; 4000 leaves a factor ~3). The law is stiff
+    #: (modes of 16-22 per t/gamma): *timestep 5 ms* gives the verdicts of 1 ms on 36
+    #: states at L1 = 2 m (3200 t/gamma) and on 64 at L1 = 7.15 m (4000), 10 ms does not
+    #: (82 of 121 runs change). Box rho in [-5, 5], theta in [-1.5, 1.5] (the desired mass
+    #: matrix is positive definite only for |q2| < 1.24 rad at L1 = 2 m); values L1 = 4 to
+    #: 40 L2 (1.99 to 19.9 m); *grid 8*, as each basin costs ~180 000 ticks of ~0.3 ms of
+    #: Python however few states run (the default run: 376 s). The morphed law 5.2.31
+    #: stabilizes no state off the goal. At its settled horizon 10^4 states cannot run:
+    #: at L1 = 2 m they took 235 s for 400 t/gamma (52 s for the first 100, in which a
+    #: third diverge, then 61 s per 100), so ~2400 s for 4000 t/gamma per value whose law
+    #: holds, six of its ten: ~4 hours (extrapolated). A shorter ``horizon`` is quick but
+    #: settles nothing off the goal (read ``ok_fraction``).
+    basin = BasinSettings(((-5.0, 5.0), (-1.5, 1.5)), 4000.0, 0.005, (0.6, 1.6), 8)
 
     # ---- full form, eqs 5.1.13-5.1.16 (M and C in planar_arm) -------------
     @staticmethod

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import mjcf_util as mu
-from .base import Framing, GrowthFamily, Params, System, param
+from .base import BasinSettings, Framing, GrowthFamily, Params, System, param
 from .cart_pole import CartPole, CartPoleParams
 
 
@@ -61,6 +61,30 @@ class RotaryPendulum(System):
     closed_loop_state = (1.0, 1.0)
     #: the law settles in ~40 s = 270 t/gamma
     closed_loop_horizon = 300.0
+    thesis = True
+    #: Controlled Lagrangian -> cart_pole, measured on 2 cores. The basin is a band
+    #: |theta0| < theta_c at every rho0 (measured to +-100), theta_c ~ 1.16 rad, where the
+    #: shaping law's denominator alpha - beta^2 (kappa+1) cos^2(theta)/lambda vanishes:
+    #: outside it the run crosses the singularity. Box rho in [-10, 10], theta in
+    #: [-1.5, 1.5]. *Horizon 450 t/gamma*: the slowest closed-loop mode is -0.023 per
+    #: t/gamma (43 t/gamma); on a 21 x 21 grid the cart's stabilized fraction is 0.7 % at
+    #: 150, 25 % at 300, 53 % at 350, 71.4 % at 400 and the same at 450, 500, 600 and 800
+    #: (likewise at R = 1 m and 0.3 m; the box's rho range does not move the plateau:
+    #: +-3, +-5, +-10 all reach it at 400); 450 is 1.125 times the plateau's start.
+    #: *Timestep 30 ms* (0.20 t/gamma): against the models' 1 ms, on 57 states around the
+    #: band's edge (theta0 0.4-1.3, rho0 -10, 0, 10) and 21 states across it, the verdicts
+    #: differ only in that the edge moves in, 1.16 rad at 1 ms, 1.155 at 10 ms, 1.145 at
+    #: 20 ms, 1.13 at 30 ms, identically for the cart and for R = 1 m (at 30 ms the edge is
+    #: at 1.134 rad for the cart and for R = 0.8 to 200 m to a 0.5 mrad sweep's
+    #: resolution), so 1 - IoU is unchanged; at 50 ms the sampled loop fails. Below
+    #: R ~ 1 m a 30 ms hold changes the arm's verdicts (R = 0.45 m: 13 of 21 edge states),
+    #: so the default values start at 5 l: R = 5 l to 500 l (1.08 to 108 m). Smaller arms
+    #: need ``timestep=0.001``: at the models' 1 ms the band's edge (rho0 = 0, a 0.02 rad
+    #: sweep) is at 0.56, 0.82, 1.04, 1.14 and 1.16 rad for R = 0.1, 0.15, 0.215, 0.3 and
+    #: 0.45 m, the cart's at 1.16: the arm's basin is the cart's to 0.02 rad from
+    #: R = 0.3 m (1.4 l) up, and shrinks below it. 10^4 states x 10 values (and the
+    #: target's): 485 s.
+    basin = BasinSettings(((-10.0, 10.0), (-1.5, 1.5)), 450.0, 0.03, (0.7, 2.7))
 
     @staticmethod
     def lagrangian(p):

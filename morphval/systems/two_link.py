@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import mjcf_util as mu
+from .base import BasinSettings
 from .cart_pole_fa import CartPoleFA
 from .planar_arm import PlanarArm, arm_params
 
@@ -43,6 +44,18 @@ class TwoLink(PlanarArm):
     #: the 2 % band of ``studies.verdict`` the arm at L1 = 1e4 m needs ~330: measured tail
     #: errors over the last fifth are 0.027 at 250, 0.0029 at 400 (a seven-fold margin)
     closed_loop_horizon = 400.0
+    thesis = True
+    #: Robust -> cart_pole_fa, measured on 2 cores. Fully actuated, the robust law
+    #: stabilizes the whole box rho in [-5, 5], theta in [-3, 3] at every L1 from 0.5 m
+    #: (the tip family's least) and on the target; at coarse steps large errors fail where
+    #: they do not at 1 ms (|rho0| = 40 at L1 = 0.5 m and 30 ms), so the box stays at +-5.
+    #: *Horizon 450 t/gamma*: the morphed law is the slow one (-0.0185 per t/gamma); on
+    #: 21 x 21 states at 60 ms the cart's fraction is 65 % at 340, 86 % at 360 and 100 %
+    #: from 380 (L1 = 100 m: 100 % from 340). *Timestep 60 ms* (0.19 t/gamma): the verdicts
+    #: of 1 ms on 21 states at L1 = 0.5, 1, 10, 100 m and on the target (also at 50 and
+    #: 80 ms); at 100 ms L1 = 1 m fails. Values L1 = 0.5 to 100 m. 10^4 states x 10 values
+    #: (and the target's): 497 s.
+    basin = BasinSettings(((-5.0, 5.0), (-3.0, 3.0)), 450.0, 0.06, (-0.3, 2.0))
 
     # ---- full form, eqs 6.1.13-6.1.16 (M and C in planar_arm) -------------
     @staticmethod

@@ -34,15 +34,20 @@ ACROBOT_TARGET = Mechanism(
             Hinge("q2", parent="cart", child="link2", zero="up")),
     actuators=(Actuator("u", joint="q2"),))
 
+#: no LQR at the upright (``System.stabilizable``): the free cart, torque on the pole,
+#: conserves its horizontal momentum; its linearization has controllability rank 2 of 4
+#: (singular values 2.9, 2.9, 1.6e-16, 5.9e-17), so no Riccati solution stabilizes it
 AcrobotTarget = described(ACROBOT_TARGET, section="7.2.1", reference_length="L2",
-                          reference_mass="m2")
+                          reference_mass="m2", stabilizable=False)
 
 
 def _family(f):
     return growth(f.name, "L1", f.doc, 1, f.rules, f.held)
 
 
+#: without a morphed LQR (its target has none) the acrobot's LQR would morph to nothing
 Acrobot = described(examples.ACROBOT, name="acrobot", title="acrobot", section="7.2.1",
                     reference_length="L2", reference_mass="m2", grow="L1",
-                    families=(_family(TIP), _family(UNIFORM_ROD)), target=AcrobotTarget)
+                    families=(_family(TIP), _family(UNIFORM_ROD)), target=AcrobotTarget,
+                    stabilizable=False)
 AcrobotParams, AcrobotTargetParams = Acrobot.Params, AcrobotTarget.Params
