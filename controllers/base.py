@@ -22,6 +22,7 @@ expression is the rollout's per-step fast path and the batch's vectorized law.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -61,24 +62,55 @@ def guard(value, scale, what: str):
     return np.where(bad, np.nan, value)
 
 
+@dataclass(frozen=True)
+class EnergyShaping:
+    """Where an energy-shaping law's desired mass matrix M_d and potential V_d are read
+    (section 7.2's conditions C1 and C2, ``morphval.studies.sufficient``): in the law's
+    own ``coordinates``, at its ``equilibrium``, M_d's positive-definite interval along
+    the coordinate ``angle``."""
+
+    coordinates: tuple
+    equilibrium: tuple
+    angle: str
+
+
 class Controller:
     """Base class: subclasses set ``name``, ``system``, ``form`` and implement ``inputs``.
 
     Declared hooks, each with a default, so that every caller may ask every law:
     ``gains`` (the law's gain object, which a growth study holds dimensionless as the
-    system grows; None: a law without gains, rebuilt by its factory's defaults) and
-    ``denominators`` (none: a law that cannot pass through a singularity)."""
+    system grows; None: a law without gains, rebuilt by its factory's defaults),
+    ``denominators`` (none: a law that cannot pass through a singularity) and
+    ``energy_shaping`` (None: a law that shapes no energy; an ``EnergyShaping`` law writes
+    ``desired_mass``, ``desired_potential`` and ``symbolic_shaping``)."""
 
     name: str = ""
     system: str = ""
     form: str = "full"
     gains = None
+    energy_shaping: EnergyShaping | None = None
 
     def denominators(self, q, qd) -> dict:
         """Name -> value of each denominator of the law at (q, q') (floats, or arrays as
         ``inputs`` takes them): the ``singular_law`` monitor stops a run where one changes
         sign. Default: none (``{}``)."""
         return {}
+
+    def desired_mass(self, angle: float) -> np.ndarray:
+        """An energy-shaping law's M_d at its equilibrium, ``energy_shaping.angle`` at
+        ``angle`` [rad] (the other coordinates at the equilibrium)."""
+        raise NotImplementedError(f"{self.name} shapes no energy")
+
+    def desired_potential(self, q):
+        """An energy-shaping law's V_d at the sympy coordinates ``q``."""
+        raise NotImplementedError(f"{self.name} shapes no energy")
+
+    def symbolic_shaping(self, base, family: str, epsilon):
+        """(M_d, V_d, numbers) of this law on ``base`` (its gains held) as sympy, the
+        groups written in epsilon ~ 1/P under ``family`` (``System.growth_substitution``):
+        M_d a Matrix at the equilibrium, V_d a function of sympy q, ``numbers`` the
+        substitution of the remaining groups' symbols by ``base``'s values."""
+        raise NotImplementedError(f"{self.name} shapes no energy")
 
     @classmethod
     def has_denominators(cls) -> bool:

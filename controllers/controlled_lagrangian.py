@@ -32,14 +32,16 @@ MATLAB: phi'' is the acceleration u2 alone would cause.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import numpy as np
 
 from morphval.errors import GAIN_MAGNITUDE, InputError, real
 from morphval.systems.base import System
 
 from . import register
-from .base import Controller, cos, guard, sin
+from .base import Controller, EnergyShaping, cos, guard, sin
 
 
 @dataclass(frozen=True)
@@ -97,6 +99,27 @@ class Shaping:
 SHAPING = "alpha - beta^2 (kappa+1) cos^2(theta)/lambda"
 
 
+def cl_desired_mass(constants, gains, c_th):
+    """M_d = -M_c at cos(theta) = ``c_th`` (``morphval.studies.sufficient``), from the law's
+    alpha, beta, lambda, D and gains; floats or sympy."""
+    alpha, beta, lam, _ = constants
+    k, xi = gains.kappa, gains.xi
+    m12 = xi * (k + 1) * beta * c_th
+    m22 = alpha + (k + 1) * (xi * (k + 1) - 1) * beta ** 2 * c_th ** 2 / lam
+    return [[-xi * lam, -m12], [-m12, -m22]]
+
+
+def cl_desired_potential(constants, gains, s, theta):
+    """V_d = -D (1 - cos) - eps D lambda^2/(2 beta^2) (s + p sin)^2
+    (``morphval.studies.sufficient``), sympy."""
+    import sympy as sp
+
+    _, beta, lam, D = constants
+    p = beta / lam * (gains.kappa + (gains.xi - 1) / gains.xi)                # eq 4.1.17
+    return (-D * (1 - sp.cos(theta))
+            - gains.epsilon * D * lam ** 2 / (2 * beta ** 2) * (s + p * sp.sin(theta)) ** 2)
+
+
 class CartPoleCL(Controller):
     """Eq 4.1.14 (full) or 4.1.22 (dimensionless) on the cart-pole; q = (x, theta)."""
 
@@ -134,6 +157,8 @@ class RotaryPendulumCL(Controller):
 
     name = "controlled_lagrangian"
     system = "rotary_pendulum"
+    #: M_d and V_d in (rho, theta) at the upright, M_d's interval along theta
+    energy_shaping = EnergyShaping(("rho", "theta"), (0.0, 0.0), "theta")
 
     def __init__(self, system: System, form: str = "full", gains: CLGains = ROTARY_GAINS,
                  mode: str = "exact"):
@@ -193,6 +218,25 @@ class RotaryPendulumCL(Controller):
             s_th, c_th = sin(q[1]), cos(q[1])
             out[EXACT_U1] = 1.0 - self.alpha_u1 * s_th ** 2 * self.arm_response(qd, s_th, c_th)[1]
         return out
+
+
+    def desired_mass(self, angle):
+        """M_d = -M_c at theta = ``angle`` (``cl_desired_mass``)."""
+        return np.array(cl_desired_mass(self.constants, self.gains, math.cos(angle)), float)
+
+    def desired_potential(self, q):
+        return cl_desired_potential(self.constants, self.gains, *q)
+
+    def symbolic_shaping(self, base, family, epsilon):
+        """The dimensionless law's constants (eqs 4.2.27-4.2.31: 1, 1, 1 + k1, -1) hold no
+        k2 = l/R = ``epsilon``: the rotary pendulum's M_d and V_d at any R."""
+        import sympy as sp
+
+        k1 = base.group_symbols("dimensionless").k1
+        constants = (1, 1, 1 + k1, -1)
+        return (sp.Matrix(cl_desired_mass(constants, self.gains, 1)),
+                lambda q: cl_desired_potential(constants, self.gains, *q),
+                {k1: base.dimensionless_groups().k1})
 
 
 #: the name of the exact u1's denominator

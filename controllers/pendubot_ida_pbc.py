@@ -54,7 +54,7 @@ import numpy as np
 from morphval.errors import GAIN_MAGNITUDE, InputError, real
 
 from . import register
-from .base import Controller, ControllerSingularity, cos, guard, sin
+from .base import Controller, ControllerSingularity, EnergyShaping, cos, guard, sin
 
 
 # --------------------------------------------------------------------------
@@ -272,6 +272,14 @@ class IdaPbcFull(Controller):
         return {DELTA_D: delta_d(self.c, self.gains.k, self.gains.varphi, q[1])}
 
 
+def ida_desired_potential(c, gains_n, q1, q2):
+    """V_dn of eqs 5.2.3, 5.2.16-5.2.17 in the c_in (g = 1), sympy."""
+    import sympy as sp
+
+    return (c.c5 / gains_n.k * (sp.cos(q1 + q2) + 1)
+            + gains_n.k_pn / 2 * (q2 + 2 * q1 - (sp.pi + gains_n.q_d1)) ** 2)
+
+
 class IdaPbcDimensionless(Controller):
     """Eq 5.2.25 (as corrected) on the dimensionless pendubot (5.1.29-5.1.32):
     q = (rho, q2), rates with respect to t/gamma -> tau_N = -gamma^2 u/(m2 L2 L1).
@@ -280,6 +288,8 @@ class IdaPbcDimensionless(Controller):
     """
 
     name, system, form = "ida_pbc", "pendubot", "dimensionless"
+    #: M_dn and V_dn in (q1, q2) at the upright (pi, 0), M_dn's interval along q2
+    energy_shaping = EnergyShaping(("q1", "q2"), (math.pi, 0.0), "q2")
 
     def __init__(self, groups, gains_n: IdaPbcGainsN = IdaPbcGainsN()):
         self.groups, self.gains, self.c = groups, gains_n, constants_n(groups)
@@ -298,6 +308,28 @@ class IdaPbcDimensionless(Controller):
     def denominators(self, q, qd) -> dict:
         """Where the law is singular: det M_dn (``sim.monitors``)."""
         return {DELTA_D: delta_d(self.c, self.gains.k, self.gains.varphi_n, q[1])}
+
+    def desired_mass(self, angle):
+        """M_dn of eq 5.2.13 at q2 = ``angle``."""
+        return desired_mass_matrix_n(self.groups, self.gains, angle)
+
+    def desired_potential(self, q):
+        return ida_desired_potential(self.c, self.gains, *q)
+
+    def symbolic_shaping(self, base, family, epsilon):
+        """M_dn (eq 5.2.13) and V_dn with the groups written in epsilon = L2/L1."""
+        import types
+
+        import sympy as sp
+
+        k = base.group_symbols("dimensionless")
+        sub = base.growth_substitution(family, k, epsilon)
+        groups = types.SimpleNamespace(**{n: sub.get(getattr(k, n), getattr(k, n))
+                                          for n in ("k1", "k2", "k8", "k9")})
+        c = constants_n(groups)
+        return (sp.Matrix(mass_matrix_d(c, self.gains.k, self.gains.varphi_n, 0.0)),
+                lambda q: ida_desired_potential(c, self.gains, *q),
+                {k.k1: base.dimensionless_groups().k1})
 
 
 class IdaPbcMorphed(Controller):

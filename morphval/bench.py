@@ -58,10 +58,8 @@ DURATION = 20.0
 #: runs in a batch (a basin's batch: the law's per-tick cost is then shared by enough
 #: runs that the open-loop floor is within reach for every law)
 BATCH = 1000
-#: the startup figure's cross-check: the thesis's seven systems at this many random states
-#: per parameter set, run as a whole process
-STARTUP_SYSTEMS = ("ball_beam", "ball_arc", "cart_pole", "rotary_pendulum", "pendubot",
-                   "two_link", "cart_pole_fa")
+#: the startup figure's cross-check: the thesis's systems (``startup_systems``) at this
+#: many random states per parameter set, run as a whole process
 STARTUP_STATES = 1000
 
 
@@ -167,15 +165,30 @@ def batched(nsim: int = BATCH, duration: float = 1.0) -> dict:
     return out
 
 
+def startup_systems() -> tuple[str, ...]:
+    """The thesis's own systems (``System.thesis``), in thesis order."""
+    return tuple(name for name, cls in SYSTEMS.items() if cls.thesis)
+
+
+def study_system() -> str:
+    """The system whose study is timed: the thesis's first morph with a default law."""
+    return next(name for name, cls in SYSTEMS.items()
+                if cls.thesis and cls.target is not None and cls.default_controller)
+
+
 def study_scaling() -> dict:
+    """A study of ``study_system`` at 2 and 4 growth values (1, 3, 10, 30 m) on one and
+    on two processes."""
+    name = study_system()
     values = [1.0, 3.0, 10.0, 30.0]
     times = {}
     for workers in (1, 2):
         for n in (2, 4):
             with tempfile.TemporaryDirectory() as out:
                 times[(workers, n)] = _timed(lambda: study.study(
-                    "rotary_pendulum", values=values[:n], out=out, workers=workers))
-    return {"wall_seconds": {f"{w}_workers_{n}_points": t for (w, n), t in times.items()},
+                    name, values=values[:n], out=out, workers=workers))
+    return {"system": name,
+            "wall_seconds": {f"{w}_workers_{n}_points": t for (w, n), t in times.items()},
             "ratio": times[(1, 4)] / times[(2, 4)]}
 
 
@@ -188,13 +201,14 @@ def _process(*args: str) -> None:
 
 
 def startup(states: int = STARTUP_STATES) -> dict:
-    """``morphval crosscheck`` of ``STARTUP_SYSTEMS`` as a whole process against a process
+    """``morphval crosscheck`` of ``startup_systems`` as a whole process against a process
     that only imports numpy and MuJoCo."""
+    names = startup_systems()
     t_floor, t_check = _best(
         lambda: _process("-c", "import numpy, mujoco"),
-        lambda: _process("-m", "morphval.cli", "crosscheck", *STARTUP_SYSTEMS,
+        lambda: _process("-m", "morphval.cli", "crosscheck", *names,
                          "--states", str(states), "--json"))
-    return {"systems": len(STARTUP_SYSTEMS), "states": states, "seconds": t_check,
+    return {"systems": len(names), "states": states, "seconds": t_check,
             "floor_seconds": t_floor, "ratio": t_floor / t_check}
 
 
@@ -215,7 +229,7 @@ def run(progress=print, peers: bool = False) -> dict:
         progress("timing a study on one and two processes ...")
         doc["study"] = study_scaling()
         bar.update()
-        progress(f"timing the cross-check of {len(STARTUP_SYSTEMS)} systems as a process ...")
+        progress(f"timing the cross-check of {len(startup_systems())} systems as a process ...")
         doc["startup"] = startup()
         bar.update()
         if peers:

@@ -11,13 +11,11 @@ the figures).
 from __future__ import annotations
 
 import contextlib
-import json
 import logging
 import os
 import time
 
 from . import progress
-from .errors import jsonable
 from .checks import crosscheck
 
 #: MuJoCo's instability warnings, which dm_control logs through the "absl" logger: a
@@ -197,10 +195,8 @@ def _write_report(out: str, states: int, log) -> bool:
     lit = literature.drift_table()
     l_table = literature.table(lit)
     print("\n" + l_table, flush=True)
-    with open(os.path.join(out, "scenarios.json"), "w") as f:
-        json.dump({"scenarios": verdicts}, f, indent=1)
-    with open(os.path.join(out, "literature.json"), "w") as f:
-        json.dump({"models": lit}, f, indent=1)
+    write_json(os.path.join(out, "scenarios.json"), {"scenarios": verdicts})
+    write_json(os.path.join(out, "literature.json"), {"models": lit})
     log("drawing the scenario figures ...")
     plot_scenarios(runs, os.path.join(out, "scenarios.png"))
     from .output import figures
@@ -213,12 +209,9 @@ def _write_report(out: str, states: int, log) -> bool:
     from .studies.controller_morphing import desired_mass_track
 
     track = desired_mass_track([2, 4, 6, 8, 9, 10, 20, 100, 1e3, 1e4])
-    with open(os.path.join(out, "pendubot_desired_mass.json"), "w") as f:
-        json.dump(track, f, indent=1)
-    with open(os.path.join(out, "crosscheck.json"), "w") as f:
-        json.dump(doc, f, indent=1)
-    with open(os.path.join(out, "errata.json"), "w") as f:
-        json.dump({"errata": errata}, f, indent=1)
+    write_json(os.path.join(out, "pendubot_desired_mass.json"), track)
+    write_json(os.path.join(out, "crosscheck.json"), doc)
+    write_json(os.path.join(out, "errata.json"), {"errata": errata})
     plot_convergence(doc["morphs"], os.path.join(out, "morph_convergence.png"))
     log("the closed loops as sampled-data systems: MuJoCo against the ODE, held and at its "
         "RK4 stages ...")
@@ -243,8 +236,7 @@ def sampled_markdown(out: str) -> tuple[list[str], bool]:
     from .systems import SYSTEMS
 
     doc = sampled.run(list(SYSTEMS))
-    with open(os.path.join(out, "sampled.json"), "w") as f:
-        json.dump(jsonable(doc), f, indent=1)
+    write_json(os.path.join(out, "sampled.json"), doc)
     text = sampled.table(doc)
     print("\n" + text, flush=True)
     return ["## Sampled-data truth: MuJoCo's closed loop against the ODE", "",
@@ -253,16 +245,15 @@ def sampled_markdown(out: str) -> tuple[list[str], bool]:
 
 def lqr_markdown(out: str) -> list[str]:
     """The "LQR morphing" section (thesis section 7.2, laws that are not energy-based): the
-    LQR study of each of the thesis's four morphs (``studies.lqr``), a JSON document and a
-    figure each written into ``out``; its markdown lines."""
+    LQR study of each of the thesis's morphs (``lqr_systems``; ``studies.lqr``), a JSON
+    document and a figure each written into ``out``; its markdown lines."""
     from .studies import lqr
 
     lines = ["## LQR morphing (section 7.2)", ""]
-    for name in ("ball_arc", "rotary_pendulum", "pendubot", "two_link"):
+    for name in lqr_systems():
         doc = lqr.lqr(name)
         stem = os.path.join(out, f"lqr_{name}_{doc['family']}")
-        with open(stem + ".json", "w") as f:
-            json.dump(jsonable(doc), f, indent=1)
+        write_json(stem + ".json", doc)
         lqr.plot(doc, stem + ".png")
         lines += ["```", lqr.table(doc), "```", "",
                   f"![{os.path.basename(stem)}]({os.path.basename(stem)}.png)", ""]
@@ -271,21 +262,38 @@ def lqr_markdown(out: str) -> list[str]:
 
 def sufficient_markdown(out: str) -> list[str]:
     """The "Sufficient conditions" section (thesis section 7.2): C1 and C2 along the growth
-    of the two energy-based laws (``studies.sufficient``), a JSON document and a figure per
-    law and family written into ``out``; its markdown lines."""
+    of each energy-shaping law (``sufficient.systems``), a JSON document and a figure per
+    law and growth family written into ``out``; its markdown lines."""
     from .studies import sufficient
+    from .systems import lookup
 
     lines = ["## Sufficient conditions for energy-based laws to morph (section 7.2)", ""]
-    for name, family in (("rotary_pendulum", None), ("pendubot", "tip"),
-                         ("pendubot", "uniform_rod")):
-        doc = sufficient.conditions(name, family=family)
-        stem = os.path.join(out, f"sufficient_{name}_{doc['family']}")
-        with open(stem + ".json", "w") as f:
-            json.dump(doc, f, indent=1)
-        sufficient.plot(doc, stem + ".png")
-        lines += ["```", sufficient.table(doc), "```", "",
-                  f"![{os.path.basename(stem)}]({os.path.basename(stem)}.png)", ""]
+    for name in sufficient.systems():
+        for family in lookup(name).family_names():
+            doc = sufficient.conditions(name, family=family)
+            stem = os.path.join(out, f"sufficient_{name}_{doc['family']}")
+            write_json(stem + ".json", doc)
+            sufficient.plot(doc, stem + ".png")
+            lines += ["```", sufficient.table(doc), "```", "",
+                      f"![{os.path.basename(stem)}]({os.path.basename(stem)}.png)", ""]
     return lines
+
+
+def lqr_systems() -> list[str]:
+    """The thesis's own morphs that declare an LQR (``System.thesis``, ``target``,
+    ``stabilizable``), in thesis order: the report's LQR section."""
+    from .systems import SYSTEMS
+
+    return [name for name, cls in SYSTEMS.items()
+            if cls.thesis and cls.target is not None and cls.stabilizable]
+
+
+def write_json(path: str, doc) -> None:
+    """Every JSON file of the report, through the studies' one writer: atomic, a
+    non-finite number written as null (``allow_nan=False``: never a bare NaN)."""
+    from .studies.study import _write_atomic
+
+    _write_atomic(path, doc)
 
 
 def run_studies(out: str, log) -> list[dict]:

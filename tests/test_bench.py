@@ -67,13 +67,24 @@ def test_a_timed_run_that_stopped_early_gives_no_ratio():
 def test_startup_times_the_whole_crosscheck_against_bare_python(monkeypatch):
     monkeypatch.setattr(bench, "REPEATS", 1)
     doc = bench.startup(states=2)
-    assert doc["systems"] == 7 and doc["states"] == 2
+    assert doc["systems"] == 7 and doc["states"] == 2       # the thesis's seven
     assert 0 < doc["floor_seconds"] and 0 < doc["seconds"] and doc["ratio"] > 0
     assert math.isclose(doc["ratio"], doc["floor_seconds"] / doc["seconds"])
 
 
 def test_startup_of_a_crosscheck_that_fails_is_an_error_not_a_time(monkeypatch):
     monkeypatch.setattr(bench, "REPEATS", 1)
-    monkeypatch.setattr(bench, "STARTUP_SYSTEMS", ("no_such_system",))
+    monkeypatch.setattr(bench, "startup_systems", lambda: ("no_such_system",))
     with pytest.raises(RuntimeError, match="exited 2"):
         bench.startup(states=2)
+
+
+def test_the_bench_covers_the_systems_that_declare_themselves_the_thesiss():
+    """No list of names: the start-up cross-check is every system with ``thesis`` set, the
+    timed study the first of them that morphs and has a law."""
+    from morphval.systems import SYSTEMS
+
+    assert bench.startup_systems() == ("ball_beam", "ball_arc", "cart_pole", "rotary_pendulum",
+                                       "pendubot", "two_link", "cart_pole_fa")
+    assert not any(SYSTEMS[n].thesis for n in ("acrobot", "three_link", "cart_double_pole"))
+    assert bench.study_system() == "rotary_pendulum"

@@ -92,3 +92,72 @@ def test_the_batch_and_a_single_run_agree_under_a_law(rng):
     batched, single = _judged_both_ways(system, law, q0, np.zeros_like(q0), 3.0, np.zeros(2))
     assert batched == single
     assert 0 < sum(single) < len(single)   # both verdicts occur
+
+
+# ---- no module lists systems; a new system has every hook by definition ------------------
+#: the modules that kept tables keyed by system name (issue 17, item 5) and those that
+#: read the hooks in their place
+HOOKED_MODULES = ("morphval/studies/basin.py", "morphval/studies/sufficient.py",
+                  "morphval/studies/lqr.py", "morphval/studies/pair.py",
+                  "morphval/studies/verdict.py", "morphval/sim/batch.py",
+                  "morphval/sim/monitors.py", "morphval/report.py", "morphval/bench.py",
+                  "controllers/base.py", "controllers/lqr.py", "controllers/__init__.py")
+
+
+@pytest.mark.parametrize("path", HOOKED_MODULES)
+def test_no_module_names_a_system(path):
+    """No string literal in these modules is a registered system's name."""
+    import ast
+    import pathlib
+
+    from morphval.systems import SYSTEMS
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    tree = ast.parse((root / path).read_text())
+    names = set(SYSTEMS)
+    found = [(node.lineno, node.value) for node in ast.walk(tree)
+             if isinstance(node, ast.Constant) and node.value in names]
+    assert found == []
+
+
+@pytest.fixture
+def newcomer():
+    """A System subclass of one's own (a cart on a rail that morphs to nothing), registered
+    for one test."""
+    from morphval import systems
+    from morphval.systems.base import System
+
+    class Newcomer(System):
+        name = "newcomer_for_hooks"
+        coordinates = ("x",)
+
+    systems.register(Newcomer)
+    yield Newcomer
+    dict.pop(systems.SYSTEMS, Newcomer.name)
+
+
+def test_a_newly_registered_system_gets_every_hooks_default(newcomer):
+    from morphval import bench, report
+    from morphval.studies import basin, sufficient
+    from morphval.systems import BasinSettings
+
+    assert newcomer.basin == BasinSettings()
+    assert basin.defaults(newcomer.name).horizon == newcomer.closed_loop_horizon
+    assert newcomer.stabilizable and not newcomer.thesis and not newcomer.rolls
+    assert "lqr" in controllers.available(newcomer.name)          # stabilizable by default
+    assert newcomer.name not in bench.startup_systems()
+    assert newcomer.name not in report.lqr_systems()
+    assert newcomer.name not in sufficient.systems()
+
+
+def test_the_hooks_give_the_sets_the_tables_listed():
+    """What the tables held, now read from the declarations (the systems' and the laws')."""
+    from morphval import report
+    from morphval.studies import sufficient
+
+    assert report.lqr_systems() == ["ball_arc", "rotary_pendulum", "pendubot", "two_link"]
+    assert sufficient.systems() == ["rotary_pendulum", "pendubot"]
+    assert "lqr" not in controllers.available("acrobot")
+    assert "lqr" not in controllers.available("acrobot_target")
+    assert "lqr" in controllers.available("three_link")
+    assert lookup("rotary_pendulum").basin.timestep == 0.03

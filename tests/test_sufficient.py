@@ -10,7 +10,7 @@ import sympy as sp
 
 import controllers
 from controllers import pendubot_ida_pbc as ida
-from controllers.controlled_lagrangian import ROTARY_GAINS
+from controllers.controlled_lagrangian import ROTARY_GAINS, cl_desired_mass, cl_desired_potential
 from morphval.checks import morph
 from morphval.errors import InputError
 from morphval.studies import pair
@@ -107,8 +107,8 @@ def _cl_energy_rate(system, law, form, rng, n=40):
     """Per random state: (dE_d/dt along the closed loop, -c lambda (s' + p cos theta')^2,
     the term the law omits), with E_d = 1/2 q'^T M_d q' + V_d (module docstring)."""
     s, th = sp.symbols("s theta", real=True)
-    Md = sp.Matrix(SU.cl_desired_mass(law.constants, law.gains, sp.cos(th)))
-    Vd = SU.cl_desired_potential(law.constants, law.gains, s, th)
+    Md = sp.Matrix(cl_desired_mass(law.constants, law.gains, sp.cos(th)))
+    Vd = cl_desired_potential(law.constants, law.gains, s, th)
     Md_f, dMd_f = sp.lambdify(th, Md), sp.lambdify(th, Md.diff(th))
     grad_f = sp.lambdify((s, th), [Vd.diff(s), Vd.diff(th)])
     alpha, beta, lam, D = law.constants
@@ -159,7 +159,7 @@ def test_the_pendubot_potential_is_the_laws(rng):
     base = lookup("pendubot")()
     law = pair.held_laws(None, base, base.grow(5.0, "tip"), "tip")[0]
     q1, q2 = sp.symbols("q1 q2", real=True)
-    Vd = SU.ida_desired_potential(law.c, law.gains, q1, q2)
+    Vd = law.desired_potential((q1, q2))       # the law declares V_d (eq 5.2.3)
     grad = sp.lambdify((q1, q2), [Vd.diff(q1), Vd.diff(q2)])
     for q in rng.uniform(-3, 3, (10, 2)):
         expected = ida.grad_Vd(law.c, law.gains.k, law.gains.k_pn, law.gains.q_d1, *map(float, q))

@@ -54,19 +54,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import types
-from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import sympy as sp
 from scipy.optimize import brentq
 
-from controllers import pendubot_ida_pbc as ida
-
 from ..checks import morph
 from ..errors import choice, jsonable, real
-from ..systems import lookup
+from ..systems import SYSTEMS, lookup
 from . import pair
 from . import study as ST
 
@@ -79,92 +74,23 @@ ANGLE_GRID = 361
 P_GRID, SCAN_DECADES = 241, 2.0
 
 
-# ---- the controlled Lagrangian (rotary pendulum) ------------------------------
-def cl_desired_mass(constants, gains, c_th):
-    """M_d = -M_c at cos(theta) = ``c_th`` (module docstring), from the law's alpha, beta,
-    lambda, D and gains; floats or sympy."""
-    alpha, beta, lam, _ = constants
-    k, xi = gains.kappa, gains.xi
-    m12 = xi * (k + 1) * beta * c_th
-    m22 = alpha + (k + 1) * (xi * (k + 1) - 1) * beta ** 2 * c_th ** 2 / lam
-    return [[-xi * lam, -m12], [-m12, -m22]]
+# ---- the laws that shape energy -----------------------------------------------------
+def energy_law(name: str, family: str | None = None):
+    """The default law of the system called ``name`` in its dimensionless form, at its
+    base parameters (its gains are the held ones), if it shapes energy
+    (``Controller.energy_shaping``), else None."""
+    cls = lookup(name)
+    if cls.target is None or cls.default_controller is None:
+        return None
+    base = cls()
+    law = pair.held_laws(None, base, base, base.family(family))[0]
+    return law if law.energy_shaping is not None else None
 
 
-def cl_desired_potential(constants, gains, s, theta):
-    """V_d = -D (1 - cos) - eps D lambda^2/(2 beta^2) (s + p sin)^2 (module docstring), sympy."""
-    _, beta, lam, D = constants
-    p = beta / lam * (gains.kappa + (gains.xi - 1) / gains.xi)                # eq 4.1.17
-    return (-D * (1 - sp.cos(theta))
-            - gains.epsilon * D * lam ** 2 / (2 * beta ** 2) * (s + p * sp.sin(theta)) ** 2)
-
-
-def _cl_mass(law, angle):
-    return np.array(cl_desired_mass(law.constants, law.gains, math.cos(angle)), float)
-
-
-def _cl_potential(law, q):
-    return cl_desired_potential(law.constants, law.gains, *q)
-
-
-def _cl_symbolic(base, family, eps):
-    """The dimensionless law's constants (eqs 4.2.27-4.2.31: 1, 1, 1 + k1, -1) hold no
-    k2 = l/R = ``eps``: the rotary pendulum's M_d and V_d at any R."""
-    k1 = base.group_symbols("dimensionless").k1
-    gains = pair.held_laws(None, base, base, family)[0].gains
-    constants = (1, 1, 1 + k1, -1)
-    return (sp.Matrix(cl_desired_mass(constants, gains, 1)),
-            lambda q: cl_desired_potential(constants, gains, *q),
-            {k1: base.dimensionless_groups().k1})
-
-
-# ---- IDA-PBC (pendubot) ---------------------------------------------------------
-def ida_desired_potential(c, gains_n, q1, q2):
-    """V_dn of eqs 5.2.3, 5.2.16-5.2.17 in the c_in (g = 1), sympy."""
-    return (c.c5 / gains_n.k * (sp.cos(q1 + q2) + 1)
-            + gains_n.k_pn / 2 * (q2 + 2 * q1 - (sp.pi + gains_n.q_d1)) ** 2)
-
-
-def _ida_mass(law, angle):
-    return ida.desired_mass_matrix_n(law.groups, law.gains, angle)
-
-
-def _ida_potential(law, q):
-    return ida_desired_potential(law.c, law.gains, *q)
-
-
-def _ida_symbolic(base, family, eps):
-    """M_dn (eq 5.2.13) and V_dn with the groups written in epsilon = L2/L1."""
-    k = base.group_symbols("dimensionless")
-    sub = base.growth_substitution(family, k, eps)
-    groups = types.SimpleNamespace(**{n: sub.get(getattr(k, n), getattr(k, n))
-                                      for n in ("k1", "k2", "k8", "k9")})
-    gains = pair.held_laws(None, base, base, family)[0].gains
-    c = ida.constants_n(groups)
-    return (sp.Matrix(ida.mass_matrix_d(c, gains.k, gains.varphi_n, 0.0)),
-            lambda q: ida_desired_potential(c, gains, *q), {k.k1: base.dimensionless_groups().k1})
-
-
-@dataclass(frozen=True)
-class EnergyLaw:
-    """How to read one law's M_d and V_d: in ``coordinates`` at ``equilibrium``, PD
-    interval measured in the angle ``angle``; ``mass``(held law, angle) and
-    ``potential``(held law, sympy q) at P, ``symbolic``(base, family, epsilon)."""
-
-    law: str
-    coordinates: tuple
-    equilibrium: tuple
-    angle: str
-    mass: Callable
-    potential: Callable
-    symbolic: Callable
-
-
-LAWS = {
-    "rotary_pendulum": EnergyLaw("controlled_lagrangian", ("rho", "theta"), (0.0, 0.0), "theta",
-                                 _cl_mass, _cl_potential, _cl_symbolic),
-    "pendubot": EnergyLaw("ida_pbc", ("q1", "q2"), (math.pi, 0.0), "q2",
-                          _ida_mass, _ida_potential, _ida_symbolic),
-}
+def systems() -> list[str]:
+    """The systems that morph under a default law that shapes energy: those the study
+    covers (the rotary pendulum's controlled Lagrangian, the pendubot's IDA-PBC)."""
+    return [name for name in SYSTEMS if energy_law(name) is not None]
 
 
 # ---- measurements ------------------------------------------------------------------
@@ -210,11 +136,11 @@ def _gap(matrix, limit) -> float:
 def symbolic_limits(name: str, family: str) -> dict:
     """M_d and the Hessian of V_d as epsilon ~ 1/P -> 0, by sympy (in the groups, then at
     the base system's k1); an eigenvalue within PD_TOLERANCE of zero is reported as 0."""
-    spec, base = LAWS[name], lookup(name)()
+    base, law = lookup(name)(), energy_law(name, family)
     eps = sp.Symbol("epsilon", positive=True)
-    Md, Vd, numbers = spec.symbolic(base, family, eps)
+    Md, Vd, numbers = law.symbolic_shaping(base, family, eps)
     q = sp.symbols("q_a q_b", real=True)
-    H = sp.hessian(Vd(q), q).subs(dict(zip(q, spec.equilibrium)))
+    H = sp.hessian(Vd(q), q).subs(dict(zip(q, law.energy_shaping.equilibrium)))
     out = {}
     for key, M in (("M_d", Md), ("V_d_hessian", H)):
         lim = M.applyfunc(lambda x: sp.limit(x, eps, 0))
@@ -229,15 +155,14 @@ def symbolic_limits(name: str, family: str) -> dict:
 
 def _at(base, name, family, value, spec: ST.StudySpec, limits) -> dict:
     """One growth value: both conditions, the study's verdict and the local one."""
-    law_spec = LAWS[name]
     original = base.grow(value, family)
     law = pair.held_laws(None, base, original, family)[0]
-    Md = law_spec.mass(law, 0.0)
-    H = potential_hessian(lambda q: law_spec.potential(law, q), law_spec.equilibrium)
+    Md = law.desired_mass(0.0)
+    H = potential_hessian(law.desired_potential, law.energy_shaping.equilibrium)
     abscissa = spectral_abscissa(original, law)
     return {"value": float(value), "M_d": Md.tolist(),
             "M_d_eigenvalues": np.linalg.eigvalsh(Md).tolist(), "M_d_pd": positive_definite(Md),
-            "M_d_pd_half_width": pd_half_width(lambda a: law_spec.mass(law, a)),
+            "M_d_pd_half_width": pd_half_width(law.desired_mass),
             "M_d_limit_gap": _gap(Md, limits["M_d"]["matrix"]),
             "V_d_hessian": H.tolist(), "V_d_hessian_eigenvalues": np.linalg.eigvalsh(H).tolist(),
             "V_d_pd": positive_definite(H),
@@ -268,11 +193,11 @@ def pd_interval(name: str, family: str, lo: float, hi: float) -> dict:
     [lo, hi] (P_GRID values; growth values the family cannot reach skipped), each
     change refined by bisection: ``intervals`` [[from, to], ...] and what ends each
     (``"root"``, ``"domain"``: the family's smallest value, or ``"scan"``)."""
-    base, spec = lookup(name)(), LAWS[name]
+    base = lookup(name)()
 
     def smallest(value):
         law = pair.held_laws(None, base, base.grow(value, family), family)[0]
-        eig = np.linalg.eigvalsh(spec.mass(law, 0.0))
+        eig = np.linalg.eigvalsh(law.desired_mass(0.0))
         return eig[0] - PD_TOLERANCE * np.max(np.abs(eig))
 
     grid = list(np.geomspace(lo, hi, P_GRID))
@@ -299,8 +224,8 @@ def conditions(system_name: str, *, family: str | None = None, values=None,
 
     ``values``: growth values [m] (default ``morph.default_values``); ``closed_horizon``:
     the study's closed-loop horizon in t/gamma (default: the system's)."""
-    if system_name not in LAWS:
-        choice("system_name", system_name, list(LAWS))
+    if not isinstance(system_name, str) or system_name not in systems():
+        choice("system_name", system_name, systems())
     cls = lookup(system_name)
     base = cls()
     family = base.family(None if family is None else choice("family", family, cls.family_names()))
@@ -312,11 +237,12 @@ def conditions(system_name: str, *, family: str | None = None, values=None,
     spec = ST.StudySpec(system_name, family, tuple(values), q0, qd0, closed_horizon=horizon)
     limits = symbolic_limits(system_name, family)
     points = [_at(base, system_name, family, v, spec, limits) for v in values]
-    doc = {"system": system_name, "law": LAWS[system_name].law, "target": cls.target.name,
+    law = energy_law(system_name, family)
+    doc = {"system": system_name, "law": law.name, "target": cls.target.name,
            "parameter": cls.growth_parameter, "parameter_unit": "m", "family": family,
-           "coordinates": list(LAWS[system_name].coordinates),
-           "equilibrium": list(LAWS[system_name].equilibrium), "angle": LAWS[system_name].angle,
-           "gains": dataclasses.asdict(pair.held_laws(None, base, base, family)[0].gains),
+           "coordinates": list(law.energy_shaping.coordinates),
+           "equilibrium": list(law.energy_shaping.equilibrium), "angle": law.energy_shaping.angle,
+           "gains": dataclasses.asdict(law.gains),
            "closed_horizon": horizon, "points": points, "limit": limits,
            "pd_interval": pd_interval(system_name, family, values[0] / 10 ** SCAN_DECADES,
                                       values[-1] * 10 ** SCAN_DECADES),
