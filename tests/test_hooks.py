@@ -161,3 +161,39 @@ def test_the_hooks_give_the_sets_the_tables_listed():
     assert "lqr" not in controllers.available("acrobot_target")
     assert "lqr" in controllers.available("three_link")
     assert lookup("rotary_pendulum").basin.timestep == 0.03
+
+
+# ---- the report's JSON through the one writer ----------------------------------------------
+def _strict(path):
+    """The JSON at ``path``, refusing NaN and infinities as Python's default reader does not."""
+    import json
+
+    def refuse(constant):
+        raise ValueError(f"{path.name}: bare {constant} is not JSON")
+    return json.loads(path.read_text(), parse_constant=refuse)
+
+
+def test_a_nan_in_a_report_document_is_written_as_null(tmp_path, monkeypatch):
+    """A section whose document holds a non-finite number (here the sufficient conditions',
+    faked) writes it as null, as every command's JSON does, never as a bare NaN."""
+    from morphval import report
+    from morphval.studies import sufficient
+
+    doc = {"family": "fixed", "points": [{"value": 1.0, "spectral_abscissa": float("nan")}],
+           "limit": float("inf")}
+    monkeypatch.setattr(sufficient, "systems", lambda: ["rotary_pendulum"], raising=False)
+    monkeypatch.setattr(sufficient, "conditions", lambda name, family=None: doc)
+    monkeypatch.setattr(sufficient, "plot", lambda doc, path: None)
+    monkeypatch.setattr(sufficient, "table", lambda doc: "table")
+    report.sufficient_markdown(str(tmp_path))
+    written = _strict(tmp_path / "sufficient_rotary_pendulum_fixed.json")
+    assert written["points"][0]["spectral_abscissa"] is None and written["limit"] is None
+
+
+def test_the_report_writes_no_json_but_through_the_writer():
+    import inspect
+
+    from morphval import report
+
+    source = inspect.getsource(report)
+    assert "json.dump" not in source and source.count("_write_atomic(") == 1
