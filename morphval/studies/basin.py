@@ -269,14 +269,16 @@ def fastest_rate(spec: BasinSpec, values) -> tuple[float, str]:
     name = lookup(spec.system).growth_parameter
     for value in [None] + list(values):
         system, form, law = _closed_loops(spec, value)
+        family = spec.family if value is None else None
         try:
-            J = pair.closed_loop_jacobian(system, form, law, spec.family if value is None else None)
+            J = pair.closed_loop_jacobian(system, form, law, family)
             rate = float(np.max(np.abs(np.linalg.eigvals(J))))
         except (ArithmeticError, ValueError, np.linalg.LinAlgError):
             continue
         if math.isfinite(rate) and rate > best:
             best = rate
-            where = "the target" if value is None else f"{name} = {value:.4g}"
+            where = ("the closed loop's fastest mode on the target" if value is None
+                     else f"the closed loop's fastest mode at {name} = {value:.4g}")
     return best, where
 
 
@@ -286,11 +288,12 @@ def check_timestep(spec: BasinSpec, base, values) -> None:
     dt = spec.timestep if spec.timestep is not None else _model_timestep(base)
     gamma = base.scaling().gamma
     omega, where = fastest_rate(spec, values)
-    if dt / gamma * omega > RK4_BOUND:
-        raise InputError("timestep", f"{dt:g} s is {dt / gamma:.3g} t/gamma, {dt / gamma * omega:.3g} "
-                         f"times the closed loop's fastest time constant (1/{omega:.3g} t/gamma, "
-                         f"at {where}; gamma = {gamma:.4g} s): beyond h |lambda| = {RK4_BOUND} "
-                         f"the models' RK4 step amplifies it; at most {RK4_BOUND * gamma / omega:.3g} s")
+    h = dt / gamma
+    if h * omega > RK4_BOUND:
+        raise InputError("timestep", f"{dt:g} s is {h:.3g} t/gamma (gamma = sqrt(l/g) = "
+                         f"{gamma:.4g} s), h omega = {h * omega:.3g} with omega = {omega:.3g} "
+                         f"per t/gamma ({where}): beyond h omega = {RK4_BOUND} the models' RK4 "
+                         f"step amplifies that mode; at most {RK4_BOUND * gamma / omega:.3g} s")
 
 
 def _ranges(ranges) -> tuple:

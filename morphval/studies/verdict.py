@@ -7,7 +7,9 @@ caller's to choose and to state: the scenarios judge the thesis's dimensional
 coordinates (rad, or m for a cart), so that a full and a dimensionless run of
 one system are judged alike; the growth studies judge the target's
 dimensionless ones, so that a 10 km arm is held to the same standard as its
-cart (its arm angle alone would be within any band).
+cart (its arm angle alone would be within any band). ``stabilized`` judges one run's
+samples; ``settled`` the same on errors already taken, one run's or a batch's
+(``sim.batch`` keeps each run's error over the window, and the basins judge it here).
 """
 from __future__ import annotations
 

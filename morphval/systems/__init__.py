@@ -167,5 +167,5 @@ def default_models() -> dict[str, str]:
 
 _discover()
 
-__all__ = ["FORMS", "SYSTEMS", "BasinSettings", "Framing", "GrowthFamily", "ParameterError", "System",
-           "default_models", "get", "load_file", "lookup", "morphing", "register"]
+__all__ = ["FORMS", "SYSTEMS", "Framing", "GrowthFamily", "ParameterError", "System",
+           "BasinSettings", "default_models", "get", "load_file", "lookup", "morphing", "register"]
