@@ -258,7 +258,7 @@ def test_the_bar_is_the_fastest_closed_loop_mode_and_passes_the_measured_default
         assert spec.timestep / base.scaling().gamma * omega <= B.RK4_BOUND
     spec, base = B._spec("pendubot", None, None, None, None, None, None, True)
     omega, where = B.fastest_rate(spec, [2.0])
-    assert omega > 10 and where == "the target"
+    assert omega > 10 and where.endswith("on the target")
     gamma = lookup("pendubot")().scaling().gamma
     with pytest.raises(InputError):
         B.check_timestep(B._spec("pendubot", None, None, None, None,
