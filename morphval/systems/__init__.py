@@ -19,7 +19,7 @@ import os
 import pkgutil
 import sys
 
-from .base import FORMS, Framing, GrowthFamily, ParameterError, System
+from .base import FORMS, BasinSettings, Framing, GrowthFamily, ParameterError, System
 from ..errors import InputError
 
 class _Registry(dict):
@@ -191,5 +191,6 @@ def default_models() -> dict[str, str]:
 
 _discover()
 
-__all__ = ["FORMS", "PROVIDED", "SYSTEMS", "Framing", "GrowthFamily", "ParameterError", "System",
-           "default_models", "get", "load_file", "lookup", "morphing", "provide", "register"]
+__all__ = ["FORMS", "PROVIDED", "SYSTEMS", "BasinSettings", "Framing", "GrowthFamily",
+           "ParameterError", "System", "default_models", "get", "load_file", "lookup", "morphing",
+           "provide", "register"]
