@@ -196,4 +196,4 @@ def test_the_report_writes_no_json_but_through_the_writer():
     from morphval import report
 
     source = inspect.getsource(report)
-    assert "json.dump" not in source and source.count("_write_atomic(") == 1
+    assert "json.dump" not in source and source.count("write_json_atomic(") == 1
