@@ -1,5 +1,6 @@
 """``morphval.peers``: each present peer runs the same closed loop as morphval's matching
 path; an absent one is reported skipped; the document is JSON. No timing assertions."""
+import importlib
 import json
 import math
 import sys
@@ -48,6 +49,10 @@ def test_drake_reports_its_mjcf_warnings(doc):
 
 @pytest.mark.parametrize("name", peers.PEERS)
 def test_absent_peer_is_skipped(monkeypatch, name):
+    # morphval builds the task's model with dm_control.mjcf (a dependency of its own, which
+    # imports dm_control.mujoco when first imported): import it before hiding the peer's
+    # module, so that only the peer's import fails, whichever tests ran before this one
+    importlib.import_module("dm_control.mjcf")
     monkeypatch.setitem(sys.modules, peers.MODULES[name], None)
     d = peers.run(duration=0.05, repeats=1, progress=_quiet, peers=(name,), held=False)
     assert d["peers"][name] == {"skipped": d["peers"][name]["skipped"]}
