@@ -1,12 +1,16 @@
 """The equation ledger (tests/ledger/): every numbered motion equation of
 chapters 3-6 as printed, against a second, independent derivation.
 
-Every printed relation must hold except those that inherit an erratum of
+Every script must exit 0 having reported exactly the relations it transcribes
+(a script that crashes midway leaves the rest of its equations unchecked), every
+printed relation must hold except those that inherit an erratum of
 ``morphval.errata``, and the errata the ledger finds must be exactly the
 package's list of motion-equation errata (the ledger does not cover the
 control laws or the nomenclature).
 """
 import pathlib
+import re
+import shutil
 import subprocess
 import sys
 
@@ -15,34 +19,91 @@ import pytest
 from morphval.checks.errata import ERRATA
 
 LEDGER = pathlib.Path(__file__).resolve().parent / "ledger"
-SCRIPTS = sorted(p.name for p in LEDGER.glob("ch*.py"))
+
+#: The relations each script reports: one per ``chk(...)`` call. Every script is
+#: straight-line code (no loop or branch around a ``chk``), so the number of calls
+#: in its source is the number of PASS/FAIL/ERRATUM lines it must print; counted
+#: by hand from the scripts and their printed output (20:10 UTC, 2026-12-19).
+#: Adding or removing a relation means updating its count here.
+RELATIONS = {
+    "ch3_1_ball_beam.py": 47,   # 3.1.5-3.1.52: kinematics, Newton-Euler, Lagrange, M C G, morph
+    "ch3_2_ball_arc.py": 67,    # 3.2.x and the 3.3 morphing, literature comparisons
+    "ch4_cart_rotary.py": 27,   # 4.1.1-4.1.13, 4.2.1-4.2.12, 4.3.1-4.3.4
+    "ch5_pendubot.py": 36,      # 5.1.5-5.1.40
+    "ch6_two_link.py": 34,      # 6.1.5-6.1.19, 6.3.1-6.3.16, 6.4.1-6.4.6
+}
+VERDICT = re.compile(r"^(PASS|FAIL|ERRATUM-HOLDS|ERRATUM)\s+(\S+)", re.MULTILINE)
+SUMMARY = re.compile(r"^==== .*: (\d+) checks, \d+ FAIL ====$", re.MULTILINE)
+
+
+def start(script):
+    return subprocess.Popen([sys.executable, script.name], cwd=script.parent, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
 
 
 @pytest.fixture(scope="module")
 def outputs():
-    """Run the five scripts concurrently (about 80 s of CPU in all)."""
-    procs = {name: subprocess.Popen([sys.executable, name], cwd=LEDGER, text=True,
-                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-             for name in SCRIPTS}
-    return {name: p.communicate(timeout=600)[0] for name, p in procs.items()}
+    """Run the five scripts concurrently: name -> (output, exit status). A few minutes of CPU in
+    all; 1800 s bounds a hung script generously (2 busy cores took 18 min over the five)."""
+    procs = {name: start(LEDGER / name) for name in RELATIONS}
+    return {name: (p.communicate(timeout=1800)[0], p.returncode) for name, p in procs.items()}
 
 
 def verdicts(text):
-    return [line.split(None, 2) for line in text.splitlines()
-            if line.startswith(("PASS", "FAIL", "ERRATUM"))]
+    return VERDICT.findall(text)
+
+
+def incomplete(text, status, relations):
+    """Why a script's run does not count as a full ledger run (an empty list if it does)."""
+    found = len(verdicts(text))
+    summary = SUMMARY.findall(text)
+    why = []
+    if status != 0:
+        why.append(f"exit status {status}")
+    if found != relations:
+        why.append(f"{found} relations reported, {relations} expected")
+    if summary != [str(relations)]:
+        why.append(f"summary line {summary}, expected [{relations!r}]")
+    return why
+
+
+def test_the_declared_counts_are_the_scripts_checks():
+    on_disk = sorted(p.name for p in LEDGER.glob("ch*.py"))
+    assert on_disk == sorted(RELATIONS)
+    for name, relations in RELATIONS.items():
+        assert len(re.findall(r"\bchk\(", (LEDGER / name).read_text())) == relations, name
+
+
+def test_every_script_runs_to_the_end(outputs):
+    for name, (text, status) in outputs.items():
+        why = incomplete(text, status, RELATIONS[name])
+        assert not why, f"{name}: {why}\n{text[-2000:]}"
 
 
 def test_every_printed_equation_holds_or_is_an_erratum(outputs):
-    for name, text in outputs.items():
-        lines = verdicts(text)
-        assert len(lines) >= 20, f"{name} ran too few checks:\n{text[-2000:]}"
-        bad = [" ".join(v) for v in lines if v[0] in ("FAIL", "ERRATUM-HOLDS")]
+    for name, (text, _) in outputs.items():
+        bad = [" ".join(v) for v in verdicts(text) if v[0] in ("FAIL", "ERRATUM-HOLDS")]
         assert not bad, f"{name}: {bad}"
 
 
 def test_ledger_errata_are_the_package_errata(outputs):
-    found = {v[1] for text in outputs.values() for v in verdicts(text) if v[0] == "ERRATUM"}
+    found = {eq for text, _ in outputs.values() for tag, eq in verdicts(text) if tag == "ERRATUM"}
     listed = {e.equation for e in ERRATA if e.topic == "motion"}
     assert found == listed
-    passed = sum(v[0] == "PASS" for text in outputs.values() for v in verdicts(text))
-    assert passed >= 150
+
+
+def test_a_script_that_crashes_midway_fails(tmp_path):
+    """The old test's blind spot: a crash after 20 checks (its only count bar)."""
+    source = (LEDGER / "ch4_cart_rotary.py").read_text().splitlines(keepends=True)
+    calls = [i for i, line in enumerate(source) if line.startswith("chk(")]
+    source.insert(calls[20] + 1, "raise RuntimeError('injected')\n")
+    shutil.copy(LEDGER / "common.py", tmp_path)
+    crashed = tmp_path / "ch4_cart_rotary.py"
+    crashed.write_text("".join(source))
+    proc = start(crashed)
+    text = proc.communicate(timeout=300)[0]
+    assert "RuntimeError: injected" in text
+    assert len(verdicts(text)) == 21 and not [v for v in verdicts(text) if v[0] != "PASS"]
+    why = incomplete(text, proc.returncode, RELATIONS["ch4_cart_rotary.py"])
+    assert why == ["exit status 1", "21 relations reported, 27 expected",
+                   "summary line [], expected [27]"]
