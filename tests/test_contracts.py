@@ -1,7 +1,7 @@
 """docs/contracts.md against the code, both ways (python-control's ``docstrings_test``
 habit): every command-line option of ``morphval.cli.build_parser()`` is in the page's
-synopsis of its command, every option the page names exists, and every JSON key the
-page documents is produced by the code.
+synopsis of its command, every option the page (or the README) names exists, and every
+JSON key the page documents is produced by the code.
 
 The page is parsed, not copied: section 4.2's table gives each command's synopsis (its
 first cell), section 4.3 each document's keys (the ``{"key", ...}`` skeleton after its
@@ -89,19 +89,20 @@ def test_every_option_is_in_its_synopsis(command):
             assert re.search(rf"\b{choice}\b", text), f"{command} {strings}: choice {choice!r}"
 
 
-def test_every_option_the_page_names_exists():
+@pytest.mark.parametrize("page, least", [("docs/contracts.md", 50), ("README.md", 30)])
+def test_every_option_a_page_names_exists(page, least):
     """Every ``morphval CMD ... --opt`` or ``CMD --opt`` in backticks, anywhere on the page."""
     parsers = subcommands()
     named = 0
-    for span in re.findall(r"`(?:morphval )?([a-z]+)((?: [^`]*)?)`", PAGE):
-        command, rest = span
+    for command, rest in re.findall(r"`(?:morphval )?([a-z]+)((?: [^`]*)?)`",
+                                    (ROOT / page).read_text()):
         if command not in parsers:
             continue
         known = {s for strings, _ in options(parsers[command]) for s in strings}
         for option in OPTION.findall(rest.replace("\\|", "|")):
             named += 1
-            assert option in known, f"the page names `{command} {option}`: no such option"
-    assert named > 50  # the parse found the synopses
+            assert option in known, f"{page} names `{command} {option}`: no such option"
+    assert named >= least  # the parse found them (measured: 92 and 35)
 
 
 # ---- JSON keys ----------------------------------------------------------------------
