@@ -23,14 +23,14 @@ LEDGER = pathlib.Path(__file__).resolve().parent / "ledger"
 #: The relations each script reports: one per ``chk(...)`` call. Every script is
 #: straight-line code (no loop or branch around a ``chk``), so the number of calls
 #: in its source is the number of PASS/FAIL/ERRATUM lines it must print; counted
-#: by hand from the scripts and their printed output (20:10 UTC, 2026-12-19).
-#: Adding or removing a relation means updating its count here.
+#: from the scripts and matching their printed output and summary lines. Adding or
+#: removing a relation means updating its count here.
 RELATIONS = {
-    "ch3_1_ball_beam.py": 47,   # 3.1.5-3.1.52: kinematics, Newton-Euler, Lagrange, M C G, morph
-    "ch3_2_ball_arc.py": 67,    # 3.2.x and the 3.3 morphing, literature comparisons
+    "ch3_1_ball_beam.py": 47,   # 3.1.1-3.1.52
+    "ch3_2_ball_arc.py": 67,    # 3.2.1-3.2.49, 3.3.1-3.3.9
     "ch4_cart_rotary.py": 27,   # 4.1.1-4.1.13, 4.2.1-4.2.12, 4.3.1-4.3.4
-    "ch5_pendubot.py": 36,      # 5.1.5-5.1.40
-    "ch6_two_link.py": 34,      # 6.1.5-6.1.19, 6.3.1-6.3.16, 6.4.1-6.4.6
+    "ch5_pendubot.py": 36,      # 5.1.1-5.1.40
+    "ch6_two_link.py": 34,      # 6.1.1-6.1.20, 6.3.1-6.3.16, 6.4.1-6.4.6
 }
 VERDICT = re.compile(r"^(PASS|FAIL|ERRATUM-HOLDS|ERRATUM)\s+(\S+)", re.MULTILINE)
 SUMMARY = re.compile(r"^==== .*: (\d+) checks, \d+ FAIL ====$", re.MULTILINE)
@@ -44,7 +44,8 @@ def start(script):
 @pytest.fixture(scope="module")
 def outputs():
     """Run the five scripts concurrently: name -> (output, exit status). A few minutes of CPU in
-    all; 1800 s bounds a hung script generously (2 busy cores took 18 min over the five)."""
+    all; 1800 s bounds a hung script generously (two cores shared by busy jobs took 10 to
+    18 min over the five)."""
     procs = {name: start(LEDGER / name) for name in RELATIONS}
     return {name: (p.communicate(timeout=1800)[0], p.returncode) for name, p in procs.items()}
 
