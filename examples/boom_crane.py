@@ -15,6 +15,15 @@ its order (1) and the trolley's mass, and ``morphval study`` measures the order.
 A boom whose mass grows with its length (``derive boom_crane --grow L --rule
 "m_b=m_b*L/l"``) does not morph: its trolley's mass grows like L, and ``derive``
 says which sufficient condition fails.
+
+It also defines ``hanging_crane``: the same boom hanging from a pivot above
+(q1 from the downward vertical), its load on the cable at the tip (q2 relative
+to the boom, 0 the cable continuing it). Its natural operating point hangs: as
+the boom grows, its tip's arc at the bottom becomes the same gantry crane's
+rail. ``derive hanging_crane`` finds both equilibria of the grown boom, upright
+(q1* = pi: the load would stand on the trolley, an inverted pendulum) and
+hanging (q1* = 0), and verifies the stated gantry crane at the hanging one,
+about which every command then morphs it.
 """
 from morphval.mechanism import (Actuator, Hinge, Link, Mechanism, Parameter, PointMass, Slide,
                                 described, growth)
@@ -42,7 +51,17 @@ GANTRY_CRANE = Mechanism(
             Hinge("q2", parent="trolley", child="cable", zero="down")),
     actuators=(Actuator("u", joint="x"),))
 
+#: the boom hanging from a pivot above it, the load hanging from its tip
+HANGING_CRANE = Mechanism(
+    "hanging_crane", title="hanging boom crane", parameters=PARAMETERS,
+    bodies=BOOM_CRANE.bodies,
+    joints=(Hinge("q1", parent="world", child="boom", zero="down"),
+            Hinge("q2", parent="boom", child="cable")),
+    actuators=(Actuator("u", joint="q1"),))
+
+HELD_MASS = growth("held_mass", "L", "the boom grows, a uniform rod of its mass", 1)
 GantryCrane = described(GANTRY_CRANE, reference_length="l", reference_mass="m_l")
-BoomCrane = described(
-    BOOM_CRANE, reference_length="l", reference_mass="m_l", grow="L", target=GantryCrane,
-    families=(growth("held_mass", "L", "the boom grows, a uniform rod of its mass", 1),))
+BoomCrane = described(BOOM_CRANE, reference_length="l", reference_mass="m_l", grow="L",
+                      target=GantryCrane, families=(HELD_MASS,))
+HangingCrane = described(HANGING_CRANE, reference_length="l", reference_mass="m_l", grow="L",
+                         target=GantryCrane, families=(HELD_MASS,))

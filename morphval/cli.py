@@ -217,7 +217,7 @@ def cmd_derive(args) -> int:
         print(summary.latex(doc))
         return EXIT_OK
     emit(doc, args.json, summary.text(doc))
-    return EXIT_OK if doc.get("morphs", True) else EXIT_FAILED
+    return EXIT_OK if summary.passed(doc) else EXIT_FAILED
 
 
 def cmd_errata(args) -> int:

@@ -14,10 +14,13 @@ energy morphs. ``morph`` does this for any Lagrangian:
 2. A hinge angle whose diagonal mass-matrix entry at q* grows like P^2 (its lever
    grows: a link of length P, a ball's angle on an arc of radius P, a rotary arm of
    length P) becomes rho = sign P (q - q*) / L_ref, that is q = q* + sign epsilon rho;
-   the other coordinates are kept. q* is where the growing lever points against
-   gravity: the maximum over q of V's most divergent part (q1* = pi for the
-   pendubot, pi/2 for the two-link arm, phi* = 0 on the arc); where V does not
-   depend on q (the rotary arm) every q* is equivalent and 0 is taken.
+   the other coordinates are kept. q* is an equilibrium of the grown lever: a
+   point where V's most divergent part is stationary. ``limits`` derives the
+   limit at every one (the lever upright and hanging, and any other), the
+   maximum first: the lever against gravity (q1* = pi for the pendubot, pi/2 for
+   the two-link arm, phi* = 0 on the arc), which ``morph`` takes; where V does
+   not depend on q (the rotary arm) every q* is equivalent and 0 is taken.
+   ``verify`` tells which equilibrium a stated target is the limit at.
    The sign is +1 unless given: +X is not defined by T and V (a planar mechanism
    and its mirror image have the same Lagrangian), so ``morph_mechanism`` takes it
    from the geometry, rho increasing along +X at q*.
@@ -166,7 +169,8 @@ class Limit:
     Lagrangian; ``mass_matrix``, ``coriolis`` (C q'), ``gravity``, ``input_matrix``
     (and ``damping``): the limit equations, an infinite entry where one diverges;
     ``order``: p in error ~ P^-p (None: no difference up to epsilon^MAX_ORDER, or
-    no limit); ``conditions``: ``coordinates``, ``mass_matrix``, ``potential``.
+    no limit); ``conditions``: ``coordinates``, ``mass_matrix``, ``potential``;
+    ``growth``: the family in the groups (group symbol -> its value in epsilon).
     """
 
     family: Family
@@ -189,10 +193,16 @@ class Limit:
     conditions: dict
     cart_masses: tuple
     dimensionless: Dimensionless
+    growth: dict = field(default_factory=dict)
 
     @property
     def morphs(self) -> bool:
         return all(c.holds for c in self.conditions.values())
+
+    @property
+    def star(self) -> dict:
+        """The equilibrium: {original coordinate: q*} of the morphed hinges."""
+        return {c.original: c.star for c in self.coordinates if c.morphed}
 
     def asdict(self) -> dict:
         """A JSON-able summary: expressions as strings."""
@@ -374,23 +384,34 @@ def _growth(dim: Dimensionless, family: Family):
 
 # --------------------------------------------------------------------------
 # Step 2: which coordinates morph, about which q*
-def _upright(V, q, i: int):
-    """q_i* where V's most divergent q_i-dependent part is largest, others at 0 (0 if none)."""
+def _stationary(V, q, i: int) -> tuple:
+    """Every q_i* in (-pi, pi] where V's most divergent q_i-dependent part is stationary,
+    the others at 0: the largest value of that part (the lever against gravity) first,
+    then by angle; (0,) if no divergent part depends on q_i."""
     import sympy as sp
 
     qi = q[i]
     v = laurent(V.xreplace({qj: 0 for j, qj in enumerate(q) if j != i}))
     divergent = [k for k, c in sorted(v.items()) if k < 0 and not _is_zero(sp.diff(c, qi))]
     if not divergent:
-        return sp.Integer(0)
+        return (sp.Integer(0),)
     lead = v[divergent[0]]
-    try:
-        found = sp.solve(sp.diff(lead, qi), qi)
-    except NotImplementedError:
-        raise InputError("star", f"cannot find where the lever of {qi} points up; give star") from None
-    candidates = [_wrap(c) for c in found if c.is_real is not False] or [sp.Integer(0)]
+    slope = sp.diff(lead, qi)
+    found = sp.solveset(slope, qi, sp.Interval.Lopen(-sp.pi, sp.pi))
+    if not isinstance(found, sp.FiniteSet):
+        try:
+            found = sp.solve(slope, qi)
+        except NotImplementedError:
+            raise InputError("star", f"cannot find where the lever of {qi} is at rest; "
+                                     "give star") from None
+    candidates = list(dict.fromkeys(_wrap(c) for c in found if c.is_real is not False))
+    if not candidates:
+        raise InputError("star", f"the lever of {qi} is nowhere at rest ({sp.sstr(slope)} "
+                                 "has no real root); give star")
     unit = {s: 1 for s in lead.free_symbols - {qi}}
-    return max(candidates, key=lambda c: float(lead.xreplace(unit).subs(qi, c)))
+    value = {c: float(lead.xreplace(unit).subs(qi, c)) for c in candidates}
+    order = {c: float(c.xreplace(unit)) for c in candidates}
+    return tuple(sorted(candidates, key=lambda c: (-value[c], order[c])))
 
 
 def _wrap(angle):
@@ -409,8 +430,13 @@ def _sign(sign, name: str, star) -> int:
     return int(s)
 
 
-def _morphed(dim: Dimensionless, T, V, star):
-    """({index: q*} of the hinges that morph, the lengths whose M entry grows like P^2)."""
+def _equilibria(dim: Dimensionless, T, V, star):
+    """([{index: q*} of the hinges that morph, one per equilibrium], the lengths whose M
+    entry grows like P^2). An equilibrium is a choice of q* per growing hinge among its
+    ``_stationary`` ones (``star`` fixes those it names); a hinge morphs there if its M
+    entry still grows like P^2 at q*."""
+    import itertools
+
     import sympy as sp
 
     q, qd, names = dim.q, dim.qd, dim.coordinates
@@ -424,10 +450,14 @@ def _morphed(dim: Dimensionless, T, V, star):
         if names.index(n) not in hinges:
             levers = ", ".join(names[i] for i in hinges) or "none"
             raise InputError("star", f"{n} has no growing lever; only {levers} do")
-    stars = {i: sp.sympify(star[names[i]]) if names[i] in star else _upright(V, q, i) for i in hinges}
-    at = {q[i]: s for i, s in stars.items()}
-    return ({i: stars[i] for i in hinges if (_lead(sp.diff(T, qd[i], 2).xreplace(at)) or 0) <= -2},
-            lengths)
+    choices = [(sp.sympify(star[names[i]]),) if names[i] in star else _stationary(V, q, i)
+               for i in hinges]
+    out = []
+    for stars in itertools.product(*choices):
+        at = dict(zip((q[i] for i in hinges), stars))
+        out.append({i: s for i, s in zip(hinges, stars)
+                    if (_lead(sp.diff(T, qd[i], 2).xreplace(at)) or 0) <= -2})
+    return out, lengths
 
 
 # --------------------------------------------------------------------------
@@ -590,19 +620,34 @@ def _cart_masses(dim, coords, M0, held_definitions) -> tuple:
 # --------------------------------------------------------------------------
 def morph(lagrangian: Lagrangian, parameters, coordinate_units, family: Family, repeating=None,
           star=None, sign=None) -> Limit:
-    """The limit of ``lagrangian``'s dimensionless equations as ``family.parameter`` grows.
+    """The limit of ``lagrangian``'s dimensionless equations as ``family.parameter`` grows,
+    at the first of its equilibria (``limits``: the lever against gravity).
 
     ``parameters``: (name, unit) pairs; ``coordinate_units``: "rad" or "m" per
     coordinate; ``repeating``: (L_ref, m_ref, g) names (default
-    ``dimensions.default_repeating``); ``star``: {coordinate: q*} overriding the
-    upright configuration; ``sign``: {coordinate: +1 or -1}, or a function
+    ``dimensions.default_repeating``); ``star``: {coordinate: q*} fixing the
+    equilibrium; ``sign``: {coordinate: +1 or -1}, or a function
     (coordinate, q*) -> +1 or -1, the sense of rho (default +1). Module docstring.
     """
-    import sympy as sp
+    return limits(lagrangian, parameters, coordinate_units, family, repeating, star, sign)[0]
 
+
+def limits(lagrangian: Lagrangian, parameters, coordinate_units, family: Family, repeating=None,
+           star=None, sign=None) -> tuple:
+    """The limit (``morph``) at every equilibrium of the grown levers: each q* where V's most
+    divergent part is stationary (module docstring, step 2), the lever against gravity
+    first; ``star`` fixes the q* of the hinges it names."""
     dim = dimensionless(lagrangian, parameters, coordinate_units, repeating)
     growth, held, held_definitions = _growth(dim, family)
-    stars, lengths = _morphed(dim, dim.T.xreplace(growth), dim.V.xreplace(growth), star)
+    equilibria, lengths = _equilibria(dim, dim.T.xreplace(growth), dim.V.xreplace(growth), star)
+    return tuple(_limit_at(dim, family, growth, held, held_definitions, stars, lengths, sign)
+                 for stars in equilibria)
+
+
+def _limit_at(dim, family, growth, held, held_definitions, stars, lengths, sign) -> Limit:
+    """The ``Limit`` with the hinges ``stars`` ({index: q*}) morphed (steps 3-6)."""
+    import sympy as sp
+
     coords, q, qd, sub = _coordinates(dim, stars, sign, family.parameter)
     lag, constant, factors = _expanded(dim, growth, coords, q, qd, sub)
     parts = {"M": lag.mass_matrix, "Cqd": lag.bias - lag.gravity, "G": lag.gravity, "B": lag.B}
@@ -622,7 +667,7 @@ def morph(lagrangian: Lagrangian, parameters, coordinate_units, family: Family, 
         input_matrix=split["B"][0], damping=split["D"][0] if "D" in split else None,
         order=min(orders, default=None) if morphs else None, conditions=conditions,
         cart_masses=() if M_div else _cart_masses(dim, coords, M0, held_definitions),
-        dimensionless=dim)
+        dimensionless=dim, growth=growth)
 
 
 # --------------------------------------------------------------------------
@@ -659,11 +704,17 @@ def _rightward(mech, coordinate: str, star) -> int:
 def morph_mechanism(mech, family: Family, repeating=None, star=None, sign=None) -> Limit:
     """``morph`` of a described ``Mechanism`` (``derive.derive``), rho increasing along +X at
     q* unless ``sign`` says otherwise."""
+    return mechanism_limits(mech, family, repeating, star, sign)[0]
+
+
+def mechanism_limits(mech, family: Family, repeating=None, star=None, sign=None) -> tuple:
+    """``limits`` of a described ``Mechanism``: the limit at every equilibrium, rho along +X
+    at each q* unless ``sign`` says otherwise."""
     from .derive import derive
 
-    return morph(derive(mech), [(p.name, p.unit) for p in mech.parameters], joint_units(mech),
-                 family, repeating, star,
-                 sign if sign is not None else functools.partial(_rightward, mech))
+    return limits(derive(mech), [(p.name, p.unit) for p in mech.parameters], joint_units(mech),
+                  family, repeating, star,
+                  sign if sign is not None else functools.partial(_rightward, mech))
 
 
 #: the fields of a description's parts that hold values (expressions of parameters)
@@ -775,5 +826,5 @@ def _reattach(mech, j, link, cart: str, axis, turntable: bool = False):
 
 
 __all__ = ["MAX_ORDER", "family_of", "CartMass", "Condition", "Coordinate",
-           "Family", "Limit", "epsilon", "joint_units", "laurent", "morph", "morph_mechanism",
-           "target_mechanism"]
+           "Family", "Limit", "epsilon", "joint_units", "laurent", "limits", "mechanism_limits",
+           "morph", "morph_mechanism", "target_mechanism"]

@@ -9,10 +9,15 @@ stated kinematics, or a described one), a ``Mechanism``, or an MJCF file read by
   groups of the dimension matrix (``dimensions``);
 * with a growing length P (``grow``; a system's own by default) and a family
   (the system's, by name, or ``rules`` NAME -> expression with everything else
-  held): ``coordinates`` (what morphs into what), the ``limit`` equations, its
-  ``order``, the ``cart_masses``, the ``sufficient_conditions`` of section 7.1
-  and the ``target``: a registered system's stated target by name, else the
-  proposed ``limit.target_mechanism`` as a description (with its MJCF, which
+  held): the ``equilibria`` of the grown lever (``limit.limits``: each q* where
+  V's most divergent part is stationary, with its morph, order and target);
+  at the one the stated target is verified at (else the first, the lever
+  against gravity): ``coordinates`` (what morphs into what), the ``limit``
+  equations, its ``order``, the ``cart_masses``, the ``sufficient_conditions``
+  of section 7.1; and the ``target``: a registered system's stated target
+  held to every equilibrium's limit (``verify``: ``verified``, the ``star`` it
+  is the limit at, else the first ``difference``), else the proposed
+  ``limit.target_mechanism`` as a description (with its MJCF, which
   ``mechanism.mjcf`` builds from it).
 """
 from __future__ import annotations
@@ -22,6 +27,7 @@ import dataclasses
 from ..errors import InputError
 from .description import Mechanism
 from .limit import _text
+from .verify import star_text, star_words
 
 
 def _simplify(x):
@@ -67,41 +73,60 @@ def _check_grow(grow: str, params) -> None:
 
 
 def _family(cls, grow: str | None, family: str | None, rules: dict | None):
-    """The growth family: the system's (``family`` by name) when P is its growth parameter
-    and no rules are given, else P grows under ``rules`` with everything else held."""
+    """(the growth family, whether it is the system's own): the system's (``family`` by
+    name) when P is its growth parameter and no rules are given, else P grows under
+    ``rules`` with everything else held."""
     from . import limit
 
     if cls is not None and cls.families and grow in (None, cls.growth_parameter) and not rules:
-        return limit.family_of(cls(), family)
+        return limit.family_of(cls(), family), True
     if grow is None:
         if family is not None:
             raise InputError("--family", "the system has no growth families; give --grow P "
                              "(and --rule NAME=EXPR) to grow one of its lengths")
-        return None
+        return None, False
     if family is not None and not rules:
         raise InputError("--family", f"names a system's own family; with --grow {grow} give "
                          "--rule NAME=EXPR instead (everything without a rule is held)")
     return limit.Family(family or ("rules" if rules else "fixed"), grow, dict(rules or {}),
                         doc=f"{grow} grows" + (", " + ", ".join(f"{k} = {v}" for k, v in
                                                                 rules.items()) if rules else "")
-                        + ", every other parameter held")
+                        + ", every other parameter held"), False
+
+
+def _equilibria(cls, mech, lag, params, units, fam, repeating, own: bool, usual: bool):
+    """(the limit at every equilibrium, the stated target's ``verify.Verdict`` or None):
+    a system's stated target is held to them under its own family only (``usual``: in
+    its own repeating variables, as every other command takes them)."""
+    from . import limit, verify
+    from .system import DescribedSystem, equilibria
+
+    stated = own and cls.target is not None
+    if stated and usual and issubclass(cls, DescribedSystem):
+        verdict = equilibria(cls, fam.name)  # the one every other command uses
+        return verdict.limits, verdict
+    star = getattr(cls, "morph_star", None)
+    limits = (limit.mechanism_limits(mech, fam, repeating, star) if mech is not None else
+              limit.limits(lag, params, units, fam, repeating, star, _thesis_signs(cls)))
+    return limits, verify.verify(cls(), fam.name, limits) if stated else None
 
 
 def document(source, *, grow: str | None = None, family: str | None = None,
              rules: dict | None = None, repeating=None) -> dict:
     """The JSON document of ``morphval derive`` (module docstring)."""
-    from . import dimensions, limit
+    from . import dimensions
 
     name, lag, params, units, own, cls, mech = _source(source)
     repeating = tuple(repeating) if repeating else own
+    usual = own is not None and repeating == tuple(own)
     if grow is not None:
         _check_grow(grow, params)
-    fam = _family(cls, grow, family, rules)  # every argument checked before the algebra
-    lim = None
+    fam, own_family = _family(cls, grow, family, rules)  # every argument checked before the algebra
+    limits, verdict, lim = (), None, None
     if fam is not None:
-        star = getattr(cls, "morph_star", None)
-        lim = (limit.morph_mechanism(mech, fam, repeating, star) if mech is not None else
-               limit.morph(lag, params, units, fam, repeating, star, _thesis_signs(cls)))
+        limits, verdict = _equilibria(cls, mech, lag, params, units, fam, repeating, own_family,
+                                       usual)
+        lim = verdict.limit if verdict is not None and verdict.verified else limits[0]
     dim = lim.dimensionless if lim else dimensions.dimensionless(lag, params, units, repeating)
     doc = {"system": name,
            "parameters": [{"name": n, "unit": u} for n, u in params],
@@ -113,17 +138,27 @@ def document(source, *, grow: str | None = None, family: str | None = None,
            "pi_groups": [{"name": g.name, "expression": g.ratio} for g in dim.groups],
            "dimensionless": {"M": _text(dim.mass_matrix), "Cqd": _text(dim.coriolis),
                              "G": _text(dim.gravity), "B": _text(dim.input_matrix)},
-           "coordinates": None, "order": None, "target": None, "sufficient_conditions": None}
+           "coordinates": None, "order": None, "target": None, "sufficient_conditions": None,
+           "equilibria": None}
     if lim is None:
         return doc
     summary = lim.asdict()
+    targets = [_target(verdict, mech, L, d) for L, d in
+               zip(limits, verdict.differences if verdict else [None] * len(limits))]
     doc.update(family=summary["family"], grow=fam.parameter,
                coordinates=summary["coordinates"], order=lim.order, limit=summary["equations"],
                inputs=summary["inputs"], cart_masses=summary["cart_masses"],
                sufficient_conditions=summary["conditions"], morphs=lim.morphs,
-               target=_target(cls if fam.name in getattr(cls, "family_names", tuple)() else None,
-                              mech, lim))
+               target=_verdict(verdict) if verdict else targets[limits.index(lim)],
+               equilibria=[{"star": star_text(L.star), "morphs": L.morphs, "order": L.order,
+                            "target": t, "limit": L.asdict()["equations"]}
+                           for L, t in zip(limits, targets)])
     return doc
+
+
+def passed(doc: dict) -> bool:
+    """Whether ``derive`` succeeded: the limit morphs and a stated target is verified."""
+    return doc.get("morphs", True) and (doc["target"] or {}).get("verified") is not False
 
 
 def _thesis_signs(cls) -> dict:
@@ -136,21 +171,32 @@ def _thesis_signs(cls) -> dict:
     return {q: int(np.sign(s)) for q, s in zip(cls.coordinates, S)}
 
 
-def _target(cls, mech, lim):
-    """The stated target's name (``cls``: the system, when the family is its own), or the
-    proposed target mechanism (or why there is none)."""
+def _verdict(verdict) -> dict:
+    """A stated target's verdict over every equilibrium (``verify.Verdict``)."""
+    d = verdict.difference
+    return {"name": verdict.target, "stated": True, "verified": verdict.verified,
+            "star": star_text(verdict.star), "difference": d.asdict() if d else None}
+
+
+def _target(verdict, mech, lim, difference):
+    """The target at the equilibrium of ``lim``: the stated one's verdict there
+    (``difference`` None where it is this limit), or the proposed target mechanism
+    (or why there is none)."""
     from . import limit
 
-    if cls is not None and cls.target is not None and lim.morphs:
-        return {"name": cls.target.name, "stated": True}
+    if verdict is not None:
+        return {"name": verdict.target, "stated": True, "verified": difference is None,
+                "star": star_text(lim.star) if difference is None else None,
+                "difference": difference.asdict() if difference else None}
+    none = {"stated": False, "verified": None, "star": star_text(lim.star), "difference": None}
     if mech is None or not lim.morphs:
-        return {"name": None, "reason": "no limit" if not lim.morphs else
+        return {"name": None, **none, "reason": "no limit" if not lim.morphs else
                 "a thesis system's own kinematics, not a description"}
     try:
         target = limit.target_mechanism(mech, lim)
     except InputError as exc:
-        return {"name": None, "reason": str(exc)}
-    return {"name": target.name, "stated": False, "description": describe(target)}
+        return {"name": None, **none, "reason": str(exc)}
+    return {"name": target.name, **none, "description": describe(target)}
 
 
 def describe(mech: Mechanism) -> dict:
@@ -184,10 +230,44 @@ def text(doc: dict) -> str:
     lines.append(f"  order {doc['order']}; morphs: {doc['morphs']}")
     for k, c in doc["sufficient_conditions"].items():
         lines.append(f"  {k}: {'holds' if c['holds'] else 'FAILS'} ({c['reason']})")
-    t = doc["target"]
-    lines.append(f"  target: {t['name'] or 'none'}" + ("" if t.get("stated", True) else " (proposed)")
-                 + (f" - {t['reason']}" if t.get("reason") else ""))
+    lines += _equilibria_text(doc)
     return "\n".join(lines)
+
+
+def _equilibria_text(doc: dict) -> list:
+    """The equilibria, each with its morph and target (its limit too where no target is
+    stated), and the target's verdict."""
+    stated = doc["target"]["stated"]
+    lines = [f"  equilibria (q* where V's most divergent part is stationary): {len(doc['equilibria'])}"]
+    for e in doc["equilibria"]:
+        t = e["target"]
+        head = (f"    {star_words(e['star'])}: "
+                + (f"morphs, order {e['order']}" if e["morphs"] else "does not morph"))
+        if stated:
+            lines.append(head + (f"; the limit is {t['name']}" if t["verified"] else
+                                 f"; not {t['name']}" + _why(t["difference"])))
+            continue
+        lines.append(head + (f"; proposed target {t['name']}" if t["name"] else
+                             f"; no target ({t['reason']})"))
+        lines += [f"      lim {k} = {v}" for k, v in e["limit"].items() if v is not None]
+    t = doc["target"]
+    if not stated:
+        lines.append(f"  target: {t['name'] or 'none'}" + (" (proposed)" if t["name"] else "")
+                     + (f" - {t['reason']}" if t.get("reason") else ""))
+    elif t["verified"]:
+        lines.append(f"  target: {t['name']}, verified: the limit at {star_words(t['star'])}")
+    else:
+        lines.append(f"  target: {t['name']} NOT VERIFIED: the limit at no equilibrium"
+                     + _why(t["difference"]))
+    return lines
+
+
+def _why(d: dict) -> str:
+    """``: at q1* = pi, G[q2] is ... in the limit, ... in the target``."""
+    if d["term"] == "conditions":
+        return f": at {star_words(d['star'])} it does not morph ({d['entry']}: {d['limit']})"
+    return (f": at {star_words(d['star'])}, {d['entry']} is {d['limit']} in the limit, "
+            f"{d['target']} in the target")
 
 
 def latex(doc: dict) -> str:
@@ -204,4 +284,4 @@ def latex(doc: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["describe", "document", "latex", "text"]
+__all__ = ["describe", "document", "latex", "passed", "text"]

@@ -16,8 +16,11 @@
   factor sign L_ref / P for an input on the grown hinge alone (the torque over
   its lever, a force along rho) and 1 otherwise;
 * morphed form is its target's dimensionless form at ``target_params``: the
-  target is a described system stated beside it, whose equations the tests
-  hold to the limit ``limit.morph`` finds (its cart mass ``m_c`` the limit's).
+  target is a described system stated beside it (its cart mass ``m_c`` the
+  limit's), held to the limit ``limit.limits`` derives at every equilibrium of
+  the grown lever (``verify``); every form is taken about the q* it is the
+  limit at (``equilibria``), so a hanging crane with its gantry target is
+  morphed about the hanging lever without being told.
 
 Everything symbolic is derived on first use and cached, so that defining the
 classes (importing ``morphval.systems``) stays cheap. ``as_system`` is the
@@ -184,7 +187,8 @@ class DescribedSystem(System):
     """Base of the classes ``described`` makes (``mechanism`` set; module docstring)."""
 
     mechanism: Mechanism = None
-    #: {coordinate: q*} overriding the morph's upright configuration
+    #: {coordinate: q*} fixing the morph's equilibrium (default: the one the stated
+    #: target is verified at, ``equilibria``)
     morph_star: dict | None = None
 
     mass_matrix = _Bound(_full("M", 1))
@@ -282,12 +286,29 @@ class DescribedSystem(System):
 
 
 @functools.lru_cache(maxsize=None)
-def _limit(cls, family: str):
-    from . import limit
+def equilibria(cls, family: str):
+    """The limit at every equilibrium of the grown lever (``limit.mechanism_limits``; at
+    ``morph_star`` alone where the class fixes it) and the stated target held to each
+    (``verify.verify``: a ``Verdict``)."""
+    from . import limit, verify
 
     repeating = (cls.reference_length, cls.reference_mass, gravity_parameter(cls.mechanism))
-    return limit.morph_mechanism(cls.mechanism, limit.family_of(cls(), family), repeating,
-                                 cls.morph_star)
+    limits = limit.mechanism_limits(cls.mechanism, limit.family_of(cls(), family), repeating,
+                                    cls.morph_star)
+    return verify.verify(cls(), family, limits)
+
+
+@functools.lru_cache(maxsize=None)
+def _limit(cls, family: str):
+    """The limit at the equilibrium the stated target was verified at (``equilibria``): what
+    every form, and so every command, uses; an InputError naming the first differing term
+    where the target is the limit at none."""
+    verdict = equilibria(cls, family)
+    if not verdict.verified:
+        raise InputError(f"system {cls.name!r}: target {verdict.target!r}",
+                         f"is not the limit at any equilibrium under {family!r} "
+                         f"({verdict.difference})")
+    return verdict.limit
 
 
 def _by_name(k) -> dict:
@@ -380,7 +401,8 @@ def described(mech: Mechanism, *, name: str | None = None, title: str | None = N
     ``reference_length``/``reference_mass``: the repeating variables (default: the last
     length and mass parameters); ``grow``: the growing length P, with ``families``
     (``growth``) and ``target`` (a ``described`` class with a cart mass ``m_c`` per
-    morphed hinge) and ``target_signs`` (default all +1); ``star``: {coordinate: q*};
+    morphed hinge) and ``target_signs`` (default all +1); ``star``: {coordinate: q*}
+    fixing the equilibrium (default: the one the target is verified at);
     ``module``: the module the class belongs to (default: the caller's, so that a
     file given to ``systems.load_file`` registers it); ``attrs``: other System class
     attributes (``default_controller``, ``closed_loop_state``, ...).
@@ -419,5 +441,5 @@ def as_system(mech: Mechanism) -> type[System]:
     return described(mech, module=__name__)
 
 
-__all__ = ["CART_MASS", "DescribedSystem", "analysis", "as_system", "described", "growth",
-           "params_class"]
+__all__ = ["CART_MASS", "DescribedSystem", "analysis", "as_system", "described", "equilibria",
+           "growth", "params_class"]
