@@ -18,6 +18,7 @@ import sympy as sp
 from morphval import systems as S
 from morphval.checks import derivation as dv
 from morphval.cli import main
+from morphval.errors import InputError
 from morphval.mechanism import limit
 from morphval.mechanism.derive import derive
 from morphval.mechanism.system import CART_MASS, _limit
@@ -82,11 +83,14 @@ def test_three_link_target_is_the_cart_double_pole(rng):
 
 def test_morph_check_can_fail():
     """With a wrong sign (theta = -q2 against a target hinged counterclockwise) the limit is
-    not the target: the symbolic check says so."""
+    not the target at any equilibrium: the symbolic check refuses it, naming the first
+    differing term at the nearest miss (the hanging arm's, where only gravity's sign
+    differs)."""
     cls = S.lookup("acrobot")
     wrong = type("AcrobotFlipped", (cls,), {"target_signs": (1, -1)})()
-    result = dv.check_morph(wrong, "tip")
-    assert not all(result.values()), result
+    with pytest.raises(InputError, match=r"target 'acrobot_target': is not the limit at any "
+                                         r"equilibrium under 'tip' \(at q1\* = 0: G\[q2\]"):
+        dv.check_morph(wrong, "tip")
 
 
 @pytest.mark.parametrize("name", NEW)

@@ -629,19 +629,20 @@ def morph(lagrangian: Lagrangian, parameters, coordinate_units, family: Family, 
     equilibrium; ``sign``: {coordinate: +1 or -1}, or a function
     (coordinate, q*) -> +1 or -1, the sense of rho (default +1). Module docstring.
     """
-    return limits(lagrangian, parameters, coordinate_units, family, repeating, star, sign)[0]
+    return next(limits(lagrangian, parameters, coordinate_units, family, repeating, star, sign))
 
 
 def limits(lagrangian: Lagrangian, parameters, coordinate_units, family: Family, repeating=None,
-           star=None, sign=None) -> tuple:
-    """The limit (``morph``) at every equilibrium of the grown levers: each q* where V's most
-    divergent part is stationary (module docstring, step 2), the lever against gravity
-    first; ``star`` fixes the q* of the hinges it names."""
+           star=None, sign=None):
+    """The limit (``morph``) at every equilibrium of the grown levers, one at a time (each
+    is derived when asked for): each q* where V's most divergent part is stationary
+    (module docstring, step 2), the lever against gravity first; ``star`` fixes the q*
+    of the hinges it names."""
     dim = dimensionless(lagrangian, parameters, coordinate_units, repeating)
     growth, held, held_definitions = _growth(dim, family)
     equilibria, lengths = _equilibria(dim, dim.T.xreplace(growth), dim.V.xreplace(growth), star)
-    return tuple(_limit_at(dim, family, growth, held, held_definitions, stars, lengths, sign)
-                 for stars in equilibria)
+    for stars in equilibria:
+        yield _limit_at(dim, family, growth, held, held_definitions, stars, lengths, sign)
 
 
 def _limit_at(dim, family, growth, held, held_definitions, stars, lengths, sign) -> Limit:
@@ -704,12 +705,12 @@ def _rightward(mech, coordinate: str, star) -> int:
 def morph_mechanism(mech, family: Family, repeating=None, star=None, sign=None) -> Limit:
     """``morph`` of a described ``Mechanism`` (``derive.derive``), rho increasing along +X at
     q* unless ``sign`` says otherwise."""
-    return mechanism_limits(mech, family, repeating, star, sign)[0]
+    return next(mechanism_limits(mech, family, repeating, star, sign))
 
 
-def mechanism_limits(mech, family: Family, repeating=None, star=None, sign=None) -> tuple:
-    """``limits`` of a described ``Mechanism``: the limit at every equilibrium, rho along +X
-    at each q* unless ``sign`` says otherwise."""
+def mechanism_limits(mech, family: Family, repeating=None, star=None, sign=None):
+    """``limits`` of a described ``Mechanism``: the limit at every equilibrium in turn, rho
+    along +X at each q* unless ``sign`` says otherwise."""
     from .derive import derive
 
     return limits(derive(mech), [(p.name, p.unit) for p in mech.parameters], joint_units(mech),

@@ -102,12 +102,13 @@ def _equilibria(cls, mech, lag, params, units, fam, repeating, own: bool, usual:
     from .system import DescribedSystem, equilibria
 
     stated = own and cls.target is not None
-    if stated and usual and issubclass(cls, DescribedSystem):
+    described = cls is not None and issubclass(cls, DescribedSystem)
+    if stated and usual and described:
         verdict = equilibria(cls, fam.name)  # the one every other command uses
         return verdict.limits, verdict
-    star = getattr(cls, "morph_star", None)
-    limits = (limit.mechanism_limits(mech, fam, repeating, star) if mech is not None else
-              limit.limits(lag, params, units, fam, repeating, star, _thesis_signs(cls)))
+    star = cls.morph_star if described else None
+    limits = tuple(limit.mechanism_limits(mech, fam, repeating, star) if mech is not None else
+                   limit.limits(lag, params, units, fam, repeating, None, _thesis_signs(cls)))
     return limits, verify.verify(cls(), fam.name, limits) if stated else None
 
 

@@ -285,30 +285,43 @@ class DescribedSystem(System):
         return self.target.Params(**shared)
 
 
-@functools.lru_cache(maxsize=None)
-def equilibria(cls, family: str):
-    """The limit at every equilibrium of the grown lever (``limit.mechanism_limits``; at
-    ``morph_star`` alone where the class fixes it) and the stated target held to each
-    (``verify.verify``: a ``Verdict``)."""
-    from . import limit, verify
+def _limits(cls, family: str):
+    """The limit at each equilibrium of the grown lever in turn (``limit.mechanism_limits``;
+    at ``morph_star`` alone where the class fixes it)."""
+    from . import limit
 
     repeating = (cls.reference_length, cls.reference_mass, gravity_parameter(cls.mechanism))
-    limits = limit.mechanism_limits(cls.mechanism, limit.family_of(cls(), family), repeating,
-                                    cls.morph_star)
-    return verify.verify(cls(), family, limits)
+    return limit.mechanism_limits(cls.mechanism, limit.family_of(cls(), family), repeating,
+                                  cls.morph_star)
+
+
+@functools.lru_cache(maxsize=None)
+def equilibria(cls, family: str):
+    """The limit at every equilibrium and the stated target held to each (``verify``: a
+    ``Verdict``)."""
+    from . import verify
+
+    return verify.verify(cls(), family, tuple(_limits(cls, family)))
 
 
 @functools.lru_cache(maxsize=None)
 def _limit(cls, family: str):
-    """The limit at the equilibrium the stated target was verified at (``equilibria``): what
-    every form, and so every command, uses; an InputError naming the first differing term
-    where the target is the limit at none."""
-    verdict = equilibria(cls, family)
-    if not verdict.verified:
-        raise InputError(f"system {cls.name!r}: target {verdict.target!r}",
-                         f"is not the limit at any equilibrium under {family!r} "
-                         f"({verdict.difference})")
-    return verdict.limit
+    """The limit at the first equilibrium the stated target is verified at (the
+    equilibria derived in turn, up to it): what every form, and so every command, uses;
+    an InputError naming the nearest miss where the target is the limit at none."""
+    from . import verify
+
+    system, seen, differences = cls(), [], []
+    for lim in _limits(cls, family):
+        d = verify.difference(system, family, lim)
+        if d is None:
+            return lim
+        seen.append(lim)
+        differences.append(d)
+    verdict = verify.Verdict(cls.target.name, tuple(seen), tuple(differences))
+    raise InputError(f"system {cls.name!r}: target {cls.target.name!r}",
+                     f"is not the limit at any equilibrium under {family!r} "
+                     f"({verdict.difference})")
 
 
 def _by_name(k) -> dict:

@@ -273,7 +273,7 @@ def _first_difference(star, mine: dict, theirs: dict, qt, qtd, inputs) -> Differ
                 scaled = sp.expand(factors[i] * a[i, j])
                 if not lim_mod._is_zero(b[i, j] - scaled):
                     return Difference(star, term, _entry(term, names, inputs, i, j, a.cols),
-                                      scaled, b[i, j])
+                                      sp.trigsimp(scaled), sp.trigsimp(b[i, j]))
     return None
 
 
