@@ -22,13 +22,27 @@ from morphval.checks import derivation
 from morphval.checks.crosscheck import MUJOCO_TOLERANCE, check_system
 from morphval.errors import InputError
 from morphval.mechanism import Hinge, Link, Mechanism, PointMass, Roll, Slide, as_system
-from morphval.mechanism.examples import (ACROBOT, BALL_ARC, BALL_BEAM, EXAMPLES, ROTARY_PENDULUM,
-                                         THESIS)
+from morphval.mechanism import examples
+from morphval.mechanism.examples import ACROBOT, BALL_ARC, BALL_BEAM, EXAMPLES, ROTARY_PENDULUM
+from morphval.mechanism.system import DescribedSystem
 from morphval.systems import mjcf_util as mu
 from morphval.systems.lagrange import coordinates
 
 #: thesis system -> its parameters the description fixes (two_link: the point-mass link)
 FIXED = {"two_link": {"Lc2": "L2", "I2": 0}}
+#: thesis system -> its description, as each description declares (``restates``)
+THESIS = {m.restates: m for m in EXAMPLES.values() if m.restates}
+
+
+def test_each_thesis_system_is_restated_by_one_declared_description():
+    """The fact lives on the description (``Mechanism.restates``, default ""), not in a table
+    keyed by system name: every hand-written system is restated exactly once."""
+    restated = [m.restates for m in EXAMPLES.values() if m.restates]
+    written = [n for n, cls in S.SYSTEMS.items() if not issubclass(cls, DescribedSystem)]
+    assert sorted(restated) == sorted(written) and len(set(restated)) == len(restated)
+    assert dataclasses.replace(ACROBOT).restates == ""  # the default: it restates none
+    tables = [n for n, v in vars(examples).items() if isinstance(v, dict) and n[0] != "_"]
+    assert tables == ["EXAMPLES"]  # keyed by description name, built from the module
 
 
 @functools.lru_cache(maxsize=None)

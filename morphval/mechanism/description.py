@@ -234,7 +234,8 @@ class Actuator:
 @dataclass(frozen=True)
 class Mechanism:
     """A multibody tree (planar, or 3-D through a ``Turntable``); joints listed depth
-    first (the coordinates' order)."""
+    first (the coordinates' order). ``restates``: the name of the registered system
+    whose equations it states again (a thesis system's own description), "" for none."""
 
     name: str
     parameters: tuple
@@ -243,6 +244,7 @@ class Mechanism:
     actuators: tuple = ()
     gravity: Value = "g"
     title: str = ""
+    restates: str = ""
 
     def __post_init__(self):
         for f in ("parameters", "bodies", "joints", "actuators"):

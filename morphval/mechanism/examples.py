@@ -23,8 +23,10 @@ hand-written full forms and to each system's ``lagrangian``):
   (Lc2, I2); ``TWO_LINK`` (section 6.1, eqs 6.1.1-6.1.20 with the point-mass
   second link): q1 from +X, both joints actuated.
 
+Each declares the system it ``restates``.
+
 Four systems the thesis does not treat, with thesis-like defaults:
-``ACROBOT`` (the pendubot actuated at the elbow, ``examples/acrobot.py``),
+``ACROBOT`` (the pendubot actuated at the elbow, ``systems/described/acrobot.py``),
 ``THREE_LINK`` (a shoulder-driven three-link arm, whose L1 grows toward a
 double inverted pendulum on a cart), ``ROTARY_DOUBLE_PENDULUM`` (a Furuta
 pendulum with two links, whose R grows toward the same) and that target,
@@ -57,7 +59,7 @@ def _track(name: str, J: str, m: str, l: str):
 
 
 BALL_BEAM = Mechanism(
-    "ball_beam_described", title="ball and beam, described",
+    "ball_beam_described", title="ball and beam, described", restates="ball_beam",
     parameters=_ball() + (
         Parameter("J_beam", "kg m^2", 0.05, doc="inertia of the beam about its rotation point"),
         Parameter("m_B", "kg", 0.6, doc="mass of the beam"),
@@ -70,7 +72,7 @@ BALL_BEAM = Mechanism(
     actuators=(Actuator("tau_BB", joint="theta"),))
 
 BALL_ARC = Mechanism(
-    "ball_arc_described", title="ball and arc, described",
+    "ball_arc_described", title="ball and arc, described", restates="ball_arc",
     parameters=_ball() + (
         Parameter("R", "m", 0.5, doc="radius of the arc"),
         Parameter("J_arc", "kg m^2", 0.05, doc="inertia of the arc about its rotation point"),
@@ -86,9 +88,9 @@ BALL_ARC = Mechanism(
 
 
 # ---- chapter 4: carts and the rotary pendulum ------------------------------
-def _cart_pole(name: str, title: str, actuators: tuple) -> Mechanism:
+def _cart_pole(name: str, title: str, actuators: tuple, restates: str) -> Mechanism:
     return Mechanism(
-        name, title=title,
+        name, title=title, restates=restates,
         parameters=(Parameter("m_c", "kg", 0.44, doc="mass of the cart"),
                     Parameter("m_p", "kg", 0.14, doc="mass of the pendulum bob"),
                     Parameter("l", "m", 0.215, doc="length of the pendulum"), G),
@@ -100,13 +102,14 @@ def _cart_pole(name: str, title: str, actuators: tuple) -> Mechanism:
 
 
 CART_POLE = _cart_pole("cart_pole_described", "inverted pendulum cart, described",
-                       (Actuator("tau_IPC", joint="x"),))
+                       (Actuator("tau_IPC", joint="x"),), "cart_pole")
 CART_POLE_FA = _cart_pole("cart_pole_fa_described",
                           "fully actuated inverted pendulum cart, described",
-                          (Actuator("F", joint="x"), Actuator("tau_theta", joint="theta")))
+                          (Actuator("F", joint="x"), Actuator("tau_theta", joint="theta")),
+                          "cart_pole_fa")
 
 ROTARY_PENDULUM = Mechanism(
-    "rotary_pendulum_described", title="rotary pendulum, described",
+    "rotary_pendulum_described", title="rotary pendulum, described", restates="rotary_pendulum",
     parameters=(Parameter("m_a", "kg", 0.44, doc="mass of the arm, a point mass at its tip"),
                 Parameter("m_p", "kg", 0.14, doc="mass of the pendulum bob"),
                 Parameter("R", "m", 1.0, doc="radius of the arm"),
@@ -130,10 +133,10 @@ def _arm_parameters(m1, L1, Lc1, I1, m2, L2, *second):
             Parameter("L2", "m", L2, doc="length of link 2"), *second, G)
 
 
-def _two_links(name: str, title: str, actuated: tuple) -> Mechanism:
+def _two_links(name: str, title: str, actuated: tuple, restates: str = "") -> Mechanism:
     """The pendubot's arm (Appendix E), driven at the joints ``actuated``."""
     return Mechanism(
-        name, title=title,
+        name, title=title, restates=restates,
         parameters=_arm_parameters(
             2.0, 2.0, 1.0, 0.667, 1.0, 0.5,
             Parameter("Lc2", "m", 0.5, doc="elbow to the centre of mass of link 2"),
@@ -146,10 +149,10 @@ def _two_links(name: str, title: str, actuated: tuple) -> Mechanism:
         actuators=tuple(Actuator("u", joint=q) for q in actuated))
 
 
-PENDUBOT = _two_links("pendubot_described", "pendubot, described", ("q1",))
+PENDUBOT = _two_links("pendubot_described", "pendubot, described", ("q1",), "pendubot")
 
 TWO_LINK = Mechanism(
-    "two_link_described", title="two-link manipulator, described",
+    "two_link_described", title="two-link manipulator, described", restates="two_link",
     parameters=_arm_parameters(10.0, 1.0, 0.5, 10.0 / 12.0, 5.0, 1.0),
     bodies=(Link("link1", length="L1", mass="m1", com="Lc1", inertia="I1"),
             Link("link2", length="L2", mass="m2", com="L2")),
@@ -229,9 +232,6 @@ THREE_LINK = Mechanism(
             Hinge("q3", parent="link2", child="link3")),
     actuators=(Actuator("u", joint="q1"),))
 
-#: the seven thesis systems' descriptions, by the thesis system's name
-THESIS = {"ball_beam": BALL_BEAM, "ball_arc": BALL_ARC, "cart_pole": CART_POLE,
-          "rotary_pendulum": ROTARY_PENDULUM, "pendubot": PENDUBOT, "two_link": TWO_LINK,
-          "cart_pole_fa": CART_POLE_FA}
-EXAMPLES = {m.name: m for m in (*THESIS.values(), ACROBOT, THREE_LINK, ROTARY_DOUBLE_PENDULUM,
-                                CART_DOUBLE_POLE)}
+#: every description of this module, by name (a thesis system's declares the system it
+#: ``restates``)
+EXAMPLES = {m.name: m for m in list(globals().values()) if isinstance(m, Mechanism)}
