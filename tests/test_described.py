@@ -115,7 +115,8 @@ def test_derive_json_keys_on_a_thesis_system(capsys):
                 "sufficient_conditions"):
         assert key in doc
     assert doc["system"] == "pendubot" and doc["order"] == 1
-    assert doc["target"] == {"name": "cart_pole", "stated": True}
+    assert doc["target"] == {"name": "cart_pole", "stated": True, "verified": True,
+                             "star": {"q1": "pi"}, "difference": None}
     assert len(doc["pi_groups"]) == len(doc["parameters"]) - 3  # n - rank, rank 3
     assert [c["ratio"] for c in doc["cart_masses"]] == ["pi_m1/3"]
 

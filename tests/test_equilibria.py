@@ -2,8 +2,8 @@
 (``limit.limits``, ``verify``, ``derive``'s ``equilibria`` and ``target``).
 
 (a) The equilibria are where V's most divergent part is stationary: at each one the
-limit's potential has a finite gradient (section 7.1's third condition), at a point
-between them it does not. (b) Each thesis morph's stated target is verified at the
+limit is at rest at its origin (G = 0 there), at a point between them a constant force
+pushes the cart along rho. (b) Each thesis morph's stated target is verified at the
 thesis's q* (section 5.1.4: q1* = pi for the pendubot; 6.4: q1* = pi/2 for the
 two-link arm; 3.3: phi* = 0 on the arc; 4.3: the rotary arm, any phi*, 0) and is not
 the limit at the other equilibrium, where the pendulum hangs: gravity's row changes
@@ -61,15 +61,21 @@ def test_every_equilibrium_is_found_upright_first(mech, thesis, repeating, stars
     limits = list(limit.mechanism_limits(mech, _family(thesis), repeating))
     grown = next(c.original for c in limits[0].coordinates if c.morphed)
     assert [L.star[grown] for L in limits] == stars
-    assert all(L.morphs and L.conditions["potential"].holds for L in limits)
+    assert all(L.morphs and _gravity_at_rest(L).is_zero_matrix for L in limits)
 
 
-def test_between_the_equilibria_gravity_diverges():
-    """q1* = pi/2 on the pendubot is no equilibrium: dV/drho grows like 1/epsilon there."""
+def _gravity_at_rest(L):
+    """The limit's G at its coordinates' origin (every coordinate 0: q = q*)."""
+    return sp.simplify(L.gravity.xreplace(dict.fromkeys(L.q, 0)))
+
+
+def test_between_the_equilibria_the_lever_is_pushed():
+    """q1* = pi/2 on the pendubot is no equilibrium: V's divergent part has a slope there,
+    and the limit a constant force along rho (a tilted rail): at rho = 0 it is not at rest."""
     L = limit.morph_mechanism(PENDUBOT, _family("pendubot", "tip"), ("L2", "m2", "g"),
                               star={"q1": sp.pi / 2})
-    assert not L.conditions["potential"].holds and "grows like epsilon^-1" in \
-        L.conditions["potential"].reason
+    G = _gravity_at_rest(L)
+    assert G[0] != 0 and not G[0].free_symbols & set(L.q)
 
 
 # ---- (b) the thesis's targets --------------------------------------------------------
