@@ -186,3 +186,17 @@ def test_a_command_that_needs_the_morph_refuses_a_wrong_target(wrong_file):
     r = morphval("crosscheck", "wrongly_targeted", "--states", "2", files=(wrong_file,))
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "is not the limit at any equilibrium" in r.stderr and "B[rho, u]" in r.stderr
+
+
+def test_with_no_stated_target_derive_lists_the_limit_at_every_equilibrium():
+    """A bare description: each equilibrium with its own limit and proposed target; the
+    upright and the hanging pendubot differ in the sign of the pole's gravity."""
+    doc = summary.document(PENDUBOT, grow="L1", repeating=("L2", "m2", "g"))
+    assert [e["star"] for e in doc["equilibria"]] == [{"q1": "pi"}, {"q1": "0"}]
+    assert all(e["target"]["stated"] is False and e["target"]["name"] == "pendubot_described_target"
+               for e in doc["equilibria"])
+    up, down = (sp.Matrix(sp.sympify(e["limit"]["gravity"])) for e in doc["equilibria"])
+    assert (up + down).is_zero_matrix and not up.is_zero_matrix
+    text = summary.text(doc)
+    assert "q1* = 0: morphs, order 1; proposed target" in text
+    assert text.count("lim gravity") == 2 and summary.passed(doc)  # above, and the hanging one's

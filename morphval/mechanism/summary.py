@@ -250,7 +250,8 @@ def _equilibria_text(doc: dict) -> list:
             continue
         lines.append(head + (f"; proposed target {t['name']}" if t["name"] else
                              f"; no target ({t['reason']})"))
-        lines += [f"      lim {k} = {v}" for k, v in e["limit"].items() if v is not None]
+        lines += (["      (its limit is the one above)"] if e["limit"] == doc["limit"] else
+                  [f"      lim {k} = {v}" for k, v in e["limit"].items() if v is not None])
     t = doc["target"]
     if not stated:
         lines.append(f"  target: {t['name'] or 'none'}" + (" (proposed)" if t["name"] else "")
