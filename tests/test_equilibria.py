@@ -200,3 +200,21 @@ def test_with_no_stated_target_derive_lists_the_limit_at_every_equilibrium():
     text = summary.text(doc)
     assert "q1* = 0: morphs, order 1; proposed target" in text
     assert text.count("lim gravity") == 2 and summary.passed(doc)  # above, and the hanging one's
+
+
+def test_every_form_of_the_hanging_crane_is_about_the_hanging_boom():
+    """The scaling every command maps states with (``crosscheck``, ``study``, ``lqr``,
+    ``basin``, ``render``, ``envs.load``) has q1* = 0, and balance starts the environment's
+    boom hanging (|q1| O(0.01) rad, not near pi, the inverted boom)."""
+    code = f"""
+import numpy as np
+from morphval import envs, systems as S
+S.load_file({EXAMPLE!r})
+assert list(S.get("hanging_crane").scaling().q0) == [0.0, 0.0]
+env = envs.load("hanging_crane", "balance", random=0)
+env.reset()
+assert abs(env.physics.data.qpos[0]) < 0.1, env.physics.data.qpos
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                       timeout=600, env={**os.environ, "MUJOCO_GL": "egl"})
+    assert r.returncode == 0, r.stderr
