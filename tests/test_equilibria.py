@@ -24,6 +24,7 @@ import pytest
 import sympy as sp
 
 from morphval import systems as S
+from morphval.errors import InputError
 from morphval.mechanism import limit, summary
 from morphval.mechanism.examples import PENDUBOT, ROTARY_PENDULUM, TWO_LINK
 from morphval.systems.base import sympy_backend
@@ -218,3 +219,35 @@ assert abs(env.physics.data.qpos[0]) < 0.1, env.physics.data.qpos
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
                        timeout=600, env={**os.environ, "MUJOCO_GL": "egl"})
     assert r.returncode == 0, r.stderr
+
+
+def _bent_crane():
+    """The hanging crane with its boom's mass centre off its axis (a quarter of L across):
+    its equilibria are neither up nor down, and depend on the masses."""
+    import dataclasses
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("cranes_bent", EXAMPLE)
+    cranes = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cranes)
+    hanging = cranes.HANGING_CRANE
+    boom = dataclasses.replace(hanging.bodies[0], com=("L/2", "L/4"))
+    return dataclasses.replace(hanging, name="bent_crane", bodies=(boom, hanging.bodies[1]))
+
+
+@pytest.mark.slow  # ~40 s alone: two limits at a q* in square roots of the masses
+def test_an_equilibrium_off_the_vertical_is_found():
+    """Two q* (tan of them set by the masses), pi apart, at each of which the grown lever's
+    row of the limit is at rest; the sense of rho there is not a number, so it is asked for
+    (one line) unless given."""
+    mech = _bent_crane()
+    family = limit.Family.hold("L")
+    with pytest.raises(InputError, match=r"star: q1\* = .* depends on the parameters"):
+        limit.morph_mechanism(mech, family, ("l", "m_l", "g"))
+    limits = list(limit.mechanism_limits(mech, family, ("l", "m_l", "g"), sign={"q1": 1}))
+    stars = [L.star["q1"] for L in limits]
+    assert len(stars) == 2 and all(s.free_symbols for s in stars)
+    at = {s: 2.5 for s in stars[0].free_symbols}  # pi_m_b = m_b/m_l = 2.5 at the defaults
+    gap = float((stars[0] - stars[1]).xreplace(at)) % (2 * float(sp.pi))
+    assert gap == pytest.approx(float(sp.pi), abs=1e-12)
+    assert all(sp.simplify(_gravity_at_rest(L)[0]) == 0 and L.morphs for L in limits)

@@ -409,7 +409,7 @@ def _stationary(V, q, i: int) -> tuple:
         raise InputError("star", f"the lever of {qi} is nowhere at rest ({sp.sstr(slope)} "
                                  "has no real root); give star")
     unit = {s: 1 for s in lead.free_symbols - {qi}}
-    value = {c: float(lead.xreplace(unit).subs(qi, c)) for c in candidates}
+    value = {c: float(lead.subs(qi, c).xreplace(unit)) for c in candidates}
     order = {c: float(c.xreplace(unit)) for c in candidates}
     return tuple(sorted(candidates, key=lambda c: (-value[c], order[c])))
 
@@ -699,6 +699,9 @@ def _rightward(mech, coordinate: str, star) -> int:
     i = mech.coordinates.index(coordinate)
     at = {qj: (star if j == i else 0) for j, qj in enumerate(q)}
     v = sp.diff(tip_x, q[i]).xreplace(at).xreplace({p.symbol(): p.default for p in mech.parameters})
+    if not v.is_number:
+        raise InputError("star", f"{coordinate}* = {sp.sstr(star)} depends on the parameters; "
+                                 "give star (and sign) for this lever")
     return -1 if float(v) < 0 else 1
 
 
