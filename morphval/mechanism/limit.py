@@ -698,7 +698,8 @@ def _rightward(mech, coordinate: str, star) -> int:
     tip_x = frames(mech, q)[child.name].point(mech.expression(child.length), 0).cartesian()[0]
     i = mech.coordinates.index(coordinate)
     at = {qj: (star if j == i else 0) for j, qj in enumerate(q)}
-    v = sp.diff(tip_x, q[i]).xreplace(at).xreplace({p.symbol(): p.default for p in mech.parameters})
+    v = sp.sympify(sp.diff(tip_x, q[i]).xreplace(at).xreplace(
+        {p.symbol(): p.default for p in mech.parameters}))
     if not v.is_number:
         raise InputError("star", f"{coordinate}* = {sp.sstr(star)} depends on the parameters; "
                                  "give star (and sign) for this lever")
