@@ -36,7 +36,8 @@ class AccuracyWarning(UserWarning):
     """A model that cannot meet the suite's accuracy bar (e.g. the point-mass floor)."""
 
 
-def _show(value) -> str:
+def show(value) -> str:
+    """``repr(value)``, cut to 60 characters for a one-line message."""
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
@@ -45,8 +46,8 @@ def real(name: str, value, *, lo: float | None = None, hi: float | None = None,
          lo_open: bool = False, hi_open: bool = False) -> float:
     """``value`` as a finite float within [lo, hi] (open ends where asked)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise InputError(name, f"must be a real number, got {_show(value)}")
-    x = float(value)
+        raise InputError(name, f"must be a real number, got {show(value)}")
+    x = as_float(name, value)
     if not math.isfinite(x):
         raise InputError(name, f"must be finite, got {x}")
     low_bad = lo is not None and (x <= lo if lo_open else x < lo)
@@ -60,10 +61,20 @@ def real(name: str, value, *, lo: float | None = None, hi: float | None = None,
     return x
 
 
+def as_float(name: str, value: numbers.Real) -> float:
+    """A real number as a float; an integer beyond float range (``10**400``) is an
+    error naming ``name``, not Python's ``OverflowError``."""
+    try:
+        return float(value)
+    except OverflowError:
+        raise InputError(name, f"must be finite, got an integer of {len(str(abs(int(value))))} "
+                         f"digits (beyond float range, about 1.8e308)") from None
+
+
 def integer(name: str, value, *, lo: int | None = None, hi: int | None = None) -> int:
     """``value`` as an int within [lo, hi]."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise InputError(name, f"must be an integer, got {_show(value)}")
+        raise InputError(name, f"must be an integer, got {show(value)}")
     n = int(value)
     if (lo is not None and n < lo) or (hi is not None and n > hi):
         bounds = (f"in [{lo}, {hi}]" if lo is not None and hi is not None
@@ -79,15 +90,18 @@ def choice(name: str, value, options) -> str:
         return value
     close = difflib.get_close_matches(str(value), options, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
-    raise InputError(name, f"must be one of {', '.join(options)}, got {_show(value)}{hint}")
+    raise InputError(name, f"must be one of {', '.join(options)}, got {show(value)}{hint}")
 
 
 def vector(name: str, value, n: int, *, limit: float | None = None) -> np.ndarray:
     """``value`` as n finite floats (each of magnitude at most ``limit``)."""
     try:
         x = np.asarray(value, dtype=float)
+    except OverflowError:
+        raise InputError(name, f"must be finite, got an integer beyond float range in "
+                         f"{show(value)}") from None
     except (TypeError, ValueError):
-        raise InputError(name, f"must be {n} real numbers, got {_show(value)}") from None
+        raise InputError(name, f"must be {n} real numbers, got {show(value)}") from None
     if x.shape != (n,):
         raise InputError(name, f"must be {n} real numbers, got shape {x.shape}")
     if not np.all(np.isfinite(x)):
@@ -95,6 +109,27 @@ def vector(name: str, value, n: int, *, limit: float | None = None) -> np.ndarra
     if limit is not None and np.any(np.abs(x) > limit):
         raise InputError(name, f"must have magnitudes at most {limit:g}, got {x.tolist()}")
     return x
+
+
+def law(name: str, value, arguments: str = "t, q, qd"):
+    """``value`` if it can be called as u(t, q, qd): a law that cannot be called is bad
+    input, found before any run (one that fails or returns garbage mid-run is a diverged
+    run, with its cause). A callable without a signature Python can read (some builtins)
+    is found out when it is called."""
+    import inspect
+
+    if not callable(value):
+        raise InputError(name, f"must be callable as u({arguments}), got {show(value)}")
+    try:
+        signature = inspect.signature(value)
+    except (TypeError, ValueError):
+        return value
+    try:
+        signature.bind(*arguments.split(", "))
+    except TypeError as exc:
+        raise InputError(name, f"must be callable as u({arguments}): {exc} for its "
+                         f"signature {signature}") from None
+    return value
 
 
 def output_file(name: str, path, suffixes) -> str:

@@ -12,6 +12,11 @@ DT = 1e-3         # the joint variant's MuJoCo step, and the analytic runs' samp
 DT_CONTACT = 1e-4
 
 
+def samples(engine: str) -> dict:
+    """The analytic engine sampled every DT, as MuJoCo steps (which refuses ``sample``)."""
+    return {"sample": DT} if engine == "analytic" else {}
+
+
 class Switch:
     """u = 0 before t_on, ``value`` from then on (a law going wrong at a known time)."""
 
@@ -67,7 +72,7 @@ def test_singular_law_is_named_before_its_inputs_explode(engine):
     system = S.get("cart_pole")
     law = controllers.make(None, system)
     traj = simulate(system, engine=engine, controller=law, q0=[0.0, 1.2], duration=2.0,
-                    sample=DT)
+                    **samples(engine))
     assert traj.diverged and traj.cause.startswith("control law singular: alpha - beta^2")
     assert traj.monitors["singular_law"] == traj.diverged_at
     assert 0 <= traj.diverged_at - traj.t[-1] <= DT * (1 + 1e-9)
@@ -84,7 +89,7 @@ def test_singular_law_is_named_before_its_inputs_explode(engine):
 @pytest.mark.parametrize("engine", ["mujoco", "analytic"])
 def test_non_finite_input(engine):
     traj = simulate(S.get("cart_pole"), engine=engine, controller=Switch(0.5, np.nan),
-                    duration=1.0, sample=DT)
+                    duration=1.0, **samples(engine))
     assert traj.diverged and "non-finite" in traj.cause
     assert 0.5 - DT <= traj.diverged_at <= 0.5 + DT
 

@@ -77,6 +77,28 @@ def _elementwise(controller) -> bool:
     return isinstance(controller, Controller) and type(controller).inputs is not Controller.inputs
 
 
+class LawFailed(ValueError):
+    """A plain callable law raised a TypeError, or gave what is not m real numbers: the
+    run's cause of divergence (the law was callable as u(t, q, q'), ``errors.law``)."""
+
+
+def _real_inputs(value, m) -> list:
+    """A plain callable law's value as m floats, or ``LawFailed`` saying what it was
+    (a complex number is not cast to its real part, nor None to NaN)."""
+    try:
+        u = np.atleast_1d(np.asarray(value))
+    except ValueError as exc:   # a ragged sequence
+        raise LawFailed(f"controller gave a misshapen input {E.show(value)} ({exc})") from None
+    if u.dtype.kind == "c":
+        raise LawFailed(f"controller gave a complex input {E.show(value)}")
+    if u.dtype.kind not in "biuf":
+        raise LawFailed(f"controller gave {E.show(value)}, not real numbers")
+    if u.shape != (m,):
+        raise LawFailed(f"controller gave a misshapen input {E.show(value)} "
+                        f"(shape {u.shape}; the system has {m} inputs)")
+    return u.astype(float).tolist()
+
+
 def _fast_law(controller, m):
     """(t, q, q') -> m inputs, q and q' lists of floats: a thesis law's elementwise
     ``inputs`` (no array is built), a plain callable's value, or zeros without a law."""
@@ -87,10 +109,11 @@ def _fast_law(controller, m):
         return controller.inputs
 
     def call(t, q, qd):
-        u = np.atleast_1d(np.asarray(controller(t, np.array(q), np.array(qd)), dtype=float))
-        if u.shape != (m,):
-            raise ValueError(f"controller gave a misshapen input {u}")
-        return u.tolist()
+        try:
+            value = controller(t, np.array(q), np.array(qd))
+        except TypeError as exc:  # its signature was checked: the law's own failure
+            raise LawFailed(f"controller raised TypeError: {exc}") from None
+        return _real_inputs(value, m)
     return call
 
 
@@ -108,9 +131,9 @@ def _check_state(t, q, qd, limit):
 
 def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
              variant: str = "joint", controller=None, q0=None, qd0=None,
-             duration: float = 5.0, timestep: float | None = None, integrator: str = "RK4",
-             sample: float | None = None, family: str | None = None,
-             rtol: float = ODE_RTOL, atol: float = ODE_ATOL,
+             duration: float = 5.0, timestep: float | None = None,
+             integrator: str | None = None, sample: float | None = None,
+             family: str | None = None, rtol: float | None = None, atol: float | None = None,
              state_limit: float = STATE_LIMIT, plant: System | None = None,
              hold: float | None = None, stages: bool = False) -> Trajectory:
     """Roll ``system`` out for ``duration`` (in the form's time units) from (q0, qd0).
@@ -128,8 +151,13 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
     (MuJoCo with RK4 only): the law is evaluated at each of RK4's four stages through
     MuJoCo's control callback (``mjcb_control``) rather than once per step and held,
     so that the closed loop is RK4 of the continuous law; the callback is process-wide,
-    so nothing may step MuJoCo in another thread meanwhile. Every argument is checked
-    (``errors.InputError``).
+    so nothing may step MuJoCo in another thread meanwhile. ``integrator`` (default
+    RK4), ``timestep``, ``variant`` other than joint and ``stages`` are MuJoCo's;
+    ``sample``, ``rtol`` (default 1e-11), ``atol`` (1e-12) and ``hold`` the analytic
+    engine's: an option given to the engine it does not belong to is refused, never
+    ignored. Every argument is checked (``errors.InputError``); a law that cannot be
+    called as u(t, q, qd) is refused, one that fails or gives what is not its inputs'
+    real numbers during the run (at t = 0 too) ends it ``diverged`` with the cause.
     """
     if not isinstance(system, System):
         raise E.InputError("system", f"must be a System, got {type(system).__name__}")
@@ -137,8 +165,8 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
     system.check_form(form)
     E.choice("engine", engine, ENGINES)
     E.choice("variant", variant, system.behind(form, family).variants)
-    if controller is not None and not callable(controller):
-        raise E.InputError("controller", f"must be callable as u(t, q, qd), got {controller!r}")
+    if controller is not None:
+        E.law("controller", controller)
     if plant is not None and type(plant) is not type(system):
         raise E.InputError("plant", f"must be a {type(system).__name__} like the system, "
                            f"got {type(plant).__name__}")
@@ -150,14 +178,13 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
     duration = E.real("duration", duration, lo=MIN_DURATION)
     if not isinstance(stages, (bool, np.bool_)):
         raise E.InputError("stages", f"must be True or False, got {stages!r}")
+    _check_engine_options(engine, integrator=integrator, timestep=timestep, stages=stages or None,
+                          sample=sample, rtol=rtol, atol=atol, hold=hold)
     if engine == "analytic":
-        if stages:
-            raise E.InputError("stages", "is for the MuJoCo engine: the analytic engine's "
-                               "law acts continuously unless it holds (hold)")
         if variant != "joint":
             raise E.InputError("variant", "the analytic engine has only the joint variant")
-        rtol = E.real("rtol", rtol, lo=1e-14, hi=1e-2)
-        atol = E.real("atol", atol, lo=1e-300, hi=1.0)
+        rtol = ODE_RTOL if rtol is None else E.real("rtol", rtol, lo=1e-14, hi=1e-2)
+        atol = ODE_ATOL if atol is None else E.real("atol", atol, lo=1e-300, hi=1.0)
         sample = (min(duration / 100, 1e-2) if sample is None
                   else E.real("sample", sample, lo=0, hi=duration, lo_open=True))
         _check_steps(duration / sample, "duration / sample")
@@ -168,10 +195,8 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
                        rtol, atol, state_limit, hold)
         settings = {"method": "DOP853", "rtol": rtol, "atol": atol, "hold": hold}
     else:
-        if hold is not None:
-            raise E.InputError("hold", "MuJoCo holds the input over each step already; "
-                               "hold is for the analytic engine")
-        E.choice("integrator", integrator, INTEGRATORS)
+        integrator = "RK4" if integrator is None else E.choice("integrator", integrator,
+                                                               INTEGRATORS)
         if stages and integrator != "RK4":
             raise E.InputError("stages", f"needs the RK4 integrator (its stages are what the "
                                f"law is evaluated at), got {integrator}")
@@ -184,6 +209,28 @@ def simulate(system: System, *, form: str = "full", engine: str = "mujoco",
                       getattr(controller, "name", None) if controller else None,
                       family=system.family(family) if form == "morphed" else None,
                       settings=settings, **run)
+
+
+#: each option one engine alone reads, and why the other refuses it
+ENGINE_OPTIONS = {
+    "integrator": ("mujoco", "the analytic engine integrates with DOP853 to rtol and atol"),
+    "timestep": ("mujoco", "the analytic engine steps as its tolerances (rtol, atol) allow "
+                           "and reports every sample"),
+    "stages": ("mujoco", "the analytic engine's law acts continuously unless it holds (hold)"),
+    "sample": ("analytic", "MuJoCo reports every step (timestep)"),
+    "rtol": ("analytic", "MuJoCo's accuracy is its integrator and timestep"),
+    "atol": ("analytic", "MuJoCo's accuracy is its integrator and timestep"),
+    "hold": ("analytic", "MuJoCo holds the input over each step already"),
+}
+
+
+def _check_engine_options(engine: str, **given) -> None:
+    """Refuse an option given (not None) to the engine that would ignore it."""
+    for name, value in given.items():
+        owner, why = ENGINE_OPTIONS[name]
+        if owner != engine and value is not None:
+            raise E.InputError(name, f"is for the {owner} engine, not the {engine} engine: "
+                               f"{why}")
 
 
 def _check_steps(steps: float, what: str) -> None:
@@ -384,11 +431,14 @@ class _Samples:
             _check_state(t, q, qd, self.limit)
             if law_failed is not None and law_failed[0] == end:
                 raise law_failed[1]
+            if not self.held and _elementwise(self.law):  # its guards give NaN on arrays, on
+                self.law.inputs(t, q.tolist(), qd.tolist())  # floats they raise: the cause
             raise Diverged(f"controller gave a non-finite or misshapen input {U[end]} at "
                            f"t = {t:.6g}")
 
     def _append(self, ts, Y, U):
-        self.t.append(np.asarray(ts, float)), self.y.append(Y), self.u.append(U)
+        if len(ts):   # none kept where the first sample fails (t = 0 included)
+            self.t.append(np.asarray(ts, float)), self.y.append(Y), self.u.append(U)
 
     def last(self):
         return self.y[-1][-1]

@@ -72,7 +72,8 @@ def run(scenario: Scenario, *, engine: str = "mujoco") -> tuple[dict, Trajectory
     traj = simulate(system, form=scenario.form, engine=engine,
                     controller=scenario.make_controller(system), q0=scenario.q0,
                     qd0=scenario.qd0, duration=scenario.duration, plant=plant,
-                    family=scenario.family, sample=min(scenario.duration / 2000, 1e-2))
+                    family=scenario.family,
+                    sample=min(scenario.duration / 2000, 1e-2) if engine == "analytic" else None)
     return verdict(scenario, traj), traj
 
 
