@@ -110,17 +110,29 @@ def param(default: float, unit: str, doc: str, *, minimum: float | None = None,
     return field(default=default, metadata=meta)
 
 
+def _parameter_float(name: str, value) -> float:
+    """A parameter's value as a float: a real number (not a bool), within float range."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ParameterError(name, f"must be a number, got {value!r}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise ParameterError(name, f"must be of magnitude at most {PARAM_MAGNITUDE[1]:g}, got "
+                             f"an integer of {len(str(abs(int(value))))} digits") from None
+
+
 @dataclass(frozen=True)
 class Params:
     """Base of the per-system parameter dataclasses (SI units, thesis names)."""
 
     def __post_init__(self):
+        for f in fields(self):   # floats first: ``derive`` computes with them
+            value = getattr(self, f.name)
+            if value is not None:
+                object.__setattr__(self, f.name, _parameter_float(f.name, value))
         self.derive()
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-                raise ParameterError(f.name, f"must be a number, got {value!r}")
-            value = float(value)
+            value = _parameter_float(f.name, getattr(self, f.name))
             if not math.isfinite(value):
                 raise ParameterError(f.name, f"must be finite, got {value}")
             unit = f.metadata["unit"]

@@ -9,6 +9,7 @@ geoms add nothing.
 """
 from __future__ import annotations
 
+import math
 
 CCW = (0, -1, 0)  # hinge axis turning counterclockwise in the thesis's X-Y plane
 CW = (0, 1, 0)
@@ -128,8 +129,21 @@ def point_inertia(mass: float, length: float) -> float:
     return max(POINT_INERTIA_REL * mass * length ** 2, POINT_INERTIA_MIN)
 
 
+#: MuJoCo's compiler refuses a geom whose ``fromto`` points are closer than about 1e-7 m
+#: (measured: 1e-7 is refused, 2e-7 compiles); a visual segment shorter than this is
+#: drawn as a sphere of its radius at its middle instead
+MIN_SEGMENT = 1e-6
+
+
 def visual(body, **geom) -> None:
-    """A geom that is only seen: no contact, no mass."""
+    """A geom that is only seen: no contact, no mass. A segment (``fromto``) too short for
+    MuJoCo (``MIN_SEGMENT``, a legal length of 1e-9 m) becomes a sphere: it carries no
+    mass and touches nothing, so the physics is the same either way."""
+    fromto = geom.get("fromto")
+    if fromto is not None and math.dist(fromto[:3], fromto[3:]) < MIN_SEGMENT:
+        geom = {k: v for k, v in geom.items() if k != "fromto"}
+        geom.update(type="sphere", size=tuple(geom["size"])[:1],
+                    pos=tuple((a + b) / 2 for a, b in zip(fromto[:3], fromto[3:])))
     body.add("geom", contype=0, conaffinity=0, mass=0, **geom)
 
 
@@ -154,6 +168,15 @@ def compile_model(root):
     try:
         return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
     except ValueError as exc:  # MuJoCo's compiler names the element at fault
-        raise InputError(f"model {root.model}", f"MuJoCo rejects it: {str(exc).strip()} (a mass "
-                         "or inertia below MuJoCo's minimum of 1e-15, or a body placed "
-                         "impossibly: check the parameters that set it)") from None
+        message = " ".join(str(exc).split())
+        raise InputError(f"model {root.model}", f"MuJoCo rejects it: {message} "
+                         f"({_likely_cause(message)}: check the parameters that set it)") from None
+
+
+def _likely_cause(message: str) -> str:
+    """What in the parameters a MuJoCo compiler error points at."""
+    if "too close" in message or "size" in message:
+        return "a length or size below what MuJoCo can place (about 1e-7 m)"
+    if "mass" in message or "inertia" in message:
+        return "a mass or inertia below MuJoCo's minimum of 1e-15"
+    return "a body placed impossibly"
