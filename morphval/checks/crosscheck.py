@@ -16,13 +16,9 @@ import numpy as np
 
 from . import morph
 from ..errors import integer
-from ..sim.plant import MujocoPlant
+from ..sim.plant import MUJOCO_TOLERANCE, MujocoPlant
 from ..systems import SYSTEMS, System, lookup, morphing
 
-#: The issue's bar for MuJoCo against the analytic M and bias. Measured worst
-#: cases are ~1e-12, set by the 1e-12 relative inertia given to point masses
-#: (mjcf_util.POINT_INERTIA_REL); anything near 1e-9 would be a modelling error.
-MUJOCO_TOLERANCE = 1e-9
 #: Dimensionless accelerations against rescaled dimensional ones: both are
 #: double-precision solves of 2x2 systems; measured worst ~1e-14 (ball_arc's
 #: M1 cancels terms ~k7^2), so 1e-11 is a thousand-fold margin.

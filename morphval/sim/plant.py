@@ -19,8 +19,17 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from ..errors import AccuracyWarning
 from ..systems import mjcf_util as mu
 from ..systems.base import System
+
+#: The bar for MuJoCo's M and bias against the analytic ones (``checks.crosscheck``).
+#: Measured worst cases are ~1e-12, set by the 1e-12 relative inertia given to point
+#: masses (mjcf_util.POINT_INERTIA_REL); anything near 1e-9 would be a modelling error.
+MUJOCO_TOLERANCE = 1e-9
+#: the state at which a compiled model's mass matrix is held to the analytic one: every
+#: coordinate 0.3 (rad or m), off the symmetric configurations where terms vanish
+PROBE_STATE = 0.3
 
 
 def reduction(model: mujoco.MjModel, n: int) -> np.ndarray:
@@ -43,6 +52,30 @@ def reduction(model: mujoco.MjModel, n: int) -> np.ndarray:
     return J
 
 
+def warn_if_inaccurate(system: System, model: mujoco.MjModel, J: np.ndarray) -> float:
+    """MuJoCo's reduced mass matrix at ``PROBE_STATE`` against the analytic M(q): where the
+    relative error (the cross-check's, max|dM| / max|M|) misses ``MUJOCO_TOLERANCE`` (an
+    extreme legal model: MuJoCo's inertia floors, rounding of masses 1e24 apart), an
+    ``AccuracyWarning`` says so before any result is trusted. Returns the error."""
+    import warnings
+
+    q = np.full(J.shape[1], PROBE_STATE)
+    data = mujoco.MjData(model)
+    data.qpos[:] = J @ q
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    with np.errstate(all="ignore"):
+        M = np.asarray(system.equations("full").mass_matrix(q), float)
+        error = float(np.max(np.abs(J.T @ full @ J - M)) / np.max(np.abs(M)))
+    if not error <= MUJOCO_TOLERANCE:
+        warnings.warn(f"{system.name}: MuJoCo's mass matrix misses the analytic M(q) by {error:.3g} "
+                      f"(relative, at q = {PROBE_STATE} each) > the cross-check's bar "
+                      f"{MUJOCO_TOLERANCE:g}: its runs are not to be trusted to that bar at "
+                      f"{system.params}", AccuracyWarning, stacklevel=3)
+    return error
+
+
 class MujocoPlant:
     """A system's joint-variant MuJoCo model, read as M(q), C q' + G and B."""
 
@@ -52,6 +85,7 @@ class MujocoPlant:
         self.model = mu.compile_model(system.mjcf("joint"))
         self.data = mujoco.MjData(self.model)
         self.J = reduction(self.model, self.n)
+        warn_if_inaccurate(system, self.model, self.J)
         self._M = np.zeros((self.model.nv, self.model.nv))
         self._B = None
 

@@ -44,7 +44,7 @@ from .. import progress
 from ..systems import FORMS, System
 from ..systems import mjcf_util as mu
 from .monitors import Monitors, Stop
-from .plant import reduction
+from .plant import reduction, warn_if_inaccurate
 from .trajectory import Trajectory
 
 ODE_RTOL, ODE_ATOL = 1e-11, 1e-12
@@ -274,6 +274,18 @@ def _dimensional(nominal: System, form: str):
     return lambda q, qd, u: (*sc.state_back(q, qd), sc.input_back(u))
 
 
+def _equations_failed(t, state, exc, limit) -> Exception:
+    """The equations of motion raised at a state: at a finite one within ``limit`` they
+    have no solution there (M(q) singular, or its products overflowing: parameters
+    that make the model degenerate), which is the run's cause; beyond it, the state's
+    own divergence is (``exc`` as it was)."""
+    if not all(abs(x) <= limit for x in state):
+        return exc
+    return Diverged(f"the equations of motion have no solution at t = {t:.6g}: M(q) is "
+                    f"singular or overflows there ({str(exc) or type(exc).__name__}; "
+                    f"check the parameters)")
+
+
 class _Done(Exception):
     """The held-law integration reached the end."""
 
@@ -314,7 +326,11 @@ def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample,
         q, qd = state[:n], state[n:]
         try:
             monitors.check_law(t, q, qd)  # at every stage: the solver stalls at the pole
-            return np.array(qd + field(q, qd, inputs(t, q, qd)))
+            u = inputs(t, q, qd)
+            try:
+                return np.array(qd + field(q, qd, u))
+            except LAW_ERRORS as exc:
+                raise _equations_failed(t, q + qd, exc, limit) from None
         except (Diverged,) + LAW_ERRORS:
             failed_at.append(float(t))
             raise
@@ -468,6 +484,8 @@ class _MujocoRun:
         self.variant, self.n = variant, len(system.coordinates)
         self.scaling = None if form == "full" else nominal.scaling()
         self.J = reduction(self.model, self.n) if variant == "joint" else None
+        if self.J is not None:
+            warn_if_inaccurate(self.plant_system, self.model, self.J)
 
     def set_state(self, q, qd):
         """Place the model at the form's state (q, qd)."""

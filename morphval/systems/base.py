@@ -288,9 +288,25 @@ class Equations:
             return self.mass_matrix(q).LUsolve(rhs)
         n = len(self.coordinates)
         m = np.shape(self._input(self.p, NUMPY))[1]
-        return self.accelerations_of(vector("q", q, n, limit=STATE_MAGNITUDE),
-                                     vector("qd", qd, n, limit=STATE_MAGNITUDE),
-                                     vector("u", u, m, limit=STATE_MAGNITUDE))
+        q = vector("q", q, n, limit=STATE_MAGNITUDE)
+        with np.errstate(all="ignore"):
+            try:
+                qdd = self.accelerations_of(q, vector("qd", qd, n, limit=STATE_MAGNITUDE),
+                                            vector("u", u, m, limit=STATE_MAGNITUDE))
+            except (np.linalg.LinAlgError, ArithmeticError, ValueError) as exc:
+                qdd, why = None, str(exc)
+            else:
+                why = "a non-finite acceleration"
+        if qdd is None or not np.all(np.isfinite(qdd)):
+            raise InputError(f"parameters of {self.system}", f"M(q) is singular or the "
+                             f"equations overflow at q = {q.tolist()} ({why}): the model is "
+                             f"degenerate at {self._parameters()}")
+        return qdd
+
+    def _parameters(self) -> str:
+        """The parameters (or groups) the equations hold, for a message."""
+        values = vars(self.p) if isinstance(self.p, types.SimpleNamespace) else self.p.asdict()
+        return ", ".join(f"{k} = {float(v):.3g}" for k, v in values.items())
 
     def scalar(self):
         """``accelerations_of`` on lists of floats, returning a list: the equations on the
