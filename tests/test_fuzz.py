@@ -9,6 +9,7 @@ counts per interface are the ``max_examples`` below (1,500 in all).
 """
 import io
 import math
+import warnings
 from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
@@ -21,9 +22,13 @@ from controllers.controlled_lagrangian import CLGains
 from controllers.pendubot_ida_pbc import IdaPbcGains
 from morphval import systems as S
 from morphval.cli import main
-from morphval.errors import InputError
-from morphval.sim.simulate import simulate
+from morphval.errors import AccuracyWarning, InputError
+from morphval.sim.plant import MUJOCO_TOLERANCE, PROBE_STATE, MujocoPlant
+from morphval.sim.simulate import ENGINE_OPTIONS, INTEGRATORS, simulate
+from morphval.studies import basin as basin_mod
+from morphval.studies import lqr as lqr_mod
 from morphval.studies import study
+from morphval.systems.base import FORMS, PARAM_MAGNITUDE
 
 def fuzz(n):
     """n generated cases, each bounded to 2 s, the same cases on every run."""
@@ -255,3 +260,206 @@ def test_cli_bad_input_is_exit_2_and_one_line(argv):
         pytest.fail(f"accepted {argv}")
     assert code == 2, (argv, code, text)
     assert text.strip().count("\n") == 0 or text.startswith("usage:"), text
+
+
+# --------------------------------------------------------------------------
+# Every described system and every engine option (issue 17, item 3): legal draws must
+# give a run (ok, diverged or invalid, finite, with its cause), bad ones InputError.
+def runs(n):
+    """n generated rollouts, the same ones every run; a rollout's cost varies with the
+    system's first use (a described system derives its forms), so no deadline."""
+    return settings(max_examples=n, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=[HealthCheck.too_slow,
+                                           HealthCheck.function_scoped_fixture])
+
+
+#: each engine option's legal values (the other engine must refuse each), and a bad one
+ENGINE_VALUES = {
+    "integrator": st.sampled_from(INTEGRATORS + ("rk4", "")),
+    "timestep": st.sampled_from([1e-4, 1e-3, 4e-3, 0.1, 0.2, 0.0]),
+    "stages": st.booleans(),
+    "sample": st.sampled_from([1e-3, 5e-3, 0.02, 0.05]),
+    "rtol": st.sampled_from([1e-12, 1e-8, 1e-3, 1.0]),
+    "atol": st.sampled_from([1e-14, 1e-9, 2.0]),
+    "hold": st.sampled_from([1e-3, 5e-3, 0.02, 0.05]),
+}
+#: engine options, and what else simulate takes that shapes a run
+RUN_OPTIONS = st.fixed_dictionaries(
+    {"engine": st.sampled_from(["mujoco", "analytic"]), "form": st.sampled_from(FORMS)},
+    optional={**ENGINE_VALUES, "variant": st.sampled_from(["joint", "contact"]),
+              "plant": st.sampled_from(["same", "heavier", "other"])})
+DURATION = 0.02
+
+
+def plant_of(system, how):
+    """The true plant: the system itself, one with its first parameter 10 % up, or another."""
+    if how == "heavier":
+        first = system.Params.names()[0]
+        return type(system)(**{first: 1.1 * getattr(system.params, first)})
+    return system if how == "same" else S.get(next(n for n in NAMES if n != system.name))
+
+
+def check_run(traj):
+    """What every run answers: a status, finite samples in time order, and a cause
+    with a time exactly when it did not end ok."""
+    assert traj.status in ("ok", "diverged", "invalid")
+    assert np.all(np.isfinite(traj.q)) and np.all(np.isfinite(traj.qd))
+    assert np.all(np.isfinite(traj.u)) and np.all(np.diff(traj.t) > 0)
+    assert (traj.cause is None) == traj.ok == (traj.diverged_at is None)
+    if not traj.ok:
+        assert isinstance(traj.cause, str) and traj.cause and math.isfinite(traj.diverged_at)
+
+
+@runs(160)
+@given(name=st.sampled_from(NAMES), options=RUN_OPTIONS)
+def test_every_system_and_engine_option(warm, name, options):
+    system = S.get(name)
+    engine = options["engine"]
+    if "plant" in options:
+        options["plant"] = plant_of(system, options["plant"])
+    foreign = [o for o in ENGINE_OPTIONS if o in options
+               and ENGINE_OPTIONS[o][0] != engine and options[o] is not None]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AccuracyWarning)
+            traj = simulate(system, duration=DURATION, **options)
+    except InputError:
+        return
+    assert not foreign, f"{engine} ignored {foreign}"
+    check_run(traj)
+    settings_ = traj.settings
+    if engine == "mujoco":
+        assert settings_["integrator"] == options.get("integrator", "RK4")
+        if "timestep" in options:
+            assert settings_["timestep"] == options["timestep"]
+    else:
+        assert settings_["hold"] == options.get("hold")
+
+
+@runs(40)
+@given(name=st.sampled_from(NAMES),
+       where=st.sampled_from(["param", "q0", "qd0", "duration", "timestep", "state_limit",
+                              "sample", "hold"]), sign=st.sampled_from([1, -1]))
+def test_integers_beyond_float_range(name, where, sign):
+    """10**400 anywhere is InputError (it raised OverflowError, in Params too)."""
+    huge = sign * 10 ** 400
+    cls = S.SYSTEMS[name]
+    if where == "param":
+        assert rejected(lambda: S.get(name, **{cls.Params.names()[-1]: huge}))
+        return
+    n = len(cls.coordinates)
+    value = [huge] + [0] * (n - 1) if where in ("q0", "qd0") else huge
+    engine = "analytic" if where in ("sample", "hold") else "mujoco"
+    assert rejected(lambda: simulate(S.get(name), engine=engine, **{where: value}))
+
+
+def legal_extremes(name):
+    """Some parameters of ``name`` at log-uniform magnitudes over the legal range
+    (``PARAM_MAGNITUDE``), the others at their defaults."""
+    names = [f for f in S.SYSTEMS[name].Params.names()
+             if S.SYSTEMS[name].Params.describe()[f]["default"] is not None]
+    lo, hi = (math.log10(x) for x in PARAM_MAGNITUDE)
+    return st.dictionaries(st.sampled_from(names),
+                           st.floats(lo, hi).map(lambda e: 10.0 ** e), min_size=1, max_size=3)
+
+
+@runs(100)
+@given(name=st.sampled_from(NAMES), data=st.data(), engine=st.sampled_from(["mujoco", "analytic"]))
+def test_extreme_legal_parameters(warm, name, data, engine):
+    """Extreme legal parameters: refused (InputError), or a system whose accelerations are
+    finite or refused naming its parameters, whose runs are reported, and whose MuJoCo
+    mass matrix meets the cross-check's bar or says it does not (AccuracyWarning)."""
+    params = data.draw(legal_extremes(name))
+    try:
+        system = S.get(name, **params)
+    except InputError:
+        return
+    n = len(system.coordinates)
+    q = np.full(n, PROBE_STATE)
+    for form in ("full", "dimensionless"):
+        try:
+            out = system.equations(form).accelerations(q, np.zeros(n), np.zeros(len(system.inputs)))
+        except InputError:
+            continue
+        assert np.all(np.isfinite(out))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", AccuracyWarning)
+        try:
+            plant = MujocoPlant(system)
+        except InputError:
+            return
+        traj = simulate(system, engine=engine, q0=q, duration=DURATION)
+    check_run(traj)
+    M = system.equations("full").mass_matrix(q)
+    with np.errstate(all="ignore"):
+        error = np.max(np.abs(plant.mass_matrix(q) - M)) / np.max(np.abs(M))
+    warned = any(issubclass(w.category, AccuracyWarning) for w in caught)
+    assert error <= MUJOCO_TOLERANCE or warned, (params, error)
+
+
+def misbehaving_laws(m):
+    """Laws that give garbage (what, from when) or cannot be called at all."""
+    values = {"nan": lambda: [math.nan] * m, "inf": lambda: [math.inf] * m,
+              "short": lambda: [0.0] * (m + 1), "complex": lambda: [1j] * m,
+              "none": lambda: None, "text": lambda: "u", "ragged": lambda: [[0.0], 1.0],
+              "zero division": lambda: 1 / 0, "type error": lambda: None + 1}
+    return st.sampled_from(sorted(values)).map(lambda k: values[k])
+
+
+@runs(80)
+@given(name=st.sampled_from(NAMES), engine=st.sampled_from(["mujoco", "analytic"]),
+       t_bad=st.sampled_from([0.0, 0.01]), data=st.data())
+def test_laws_that_give_garbage(warm, name, engine, t_bad, data):
+    """A law gone wrong from t_bad is a diverged run from t_bad (within a step or sample)."""
+    system = S.get(name)
+    value = data.draw(misbehaving_laws(len(system.inputs)))
+    zero = [0.0] * len(system.inputs)
+    law = lambda t, q, qd: zero if t < t_bad else value()  # noqa: E731
+    extra = {"sample": 1e-3} if engine == "analytic" else {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AccuracyWarning)
+        traj = simulate(system, engine=engine, controller=law, duration=DURATION, **extra)
+    check_run(traj)
+    step = traj.settings.get("timestep", 1e-3)
+    assert traj.diverged and t_bad <= traj.diverged_at <= t_bad + step * (1 + 1e-9), traj.cause
+
+
+@fuzz(40)
+@given(name=st.sampled_from(NAMES), engine=st.sampled_from(["mujoco", "analytic"]),
+       law=st.sampled_from([lambda: 0, lambda t: 0, lambda t, q: 0, lambda t, q, qd, w: 0,
+                            len, 1.0, "lqr"]))
+def test_laws_that_cannot_be_called(name, engine, law):
+    assert rejected(lambda: simulate(S.get(name), engine=engine, controller=law, duration=0.01))
+
+
+#: bad values only: None is each option's default, and a draw accepted would run a study
+GIVEN = BAD_NUMBERS.filter(lambda v: v is not None)
+BASIN_BAD = {
+    "grid": st.one_of(st.integers(max_value=1), st.integers(min_value=10 ** 4), GIVEN),
+    "timestep": st.one_of(st.floats(max_value=0), st.just(10.0), GIVEN),
+    "horizon": st.one_of(st.floats(max_value=0), NOT_FINITE.filter(lambda v: v is not None)),
+    "values": st.one_of(st.just([]), st.lists(st.one_of(GIVEN, st.floats(max_value=0)),
+                                              min_size=1, max_size=2)),
+    "family": st.one_of(st.text(max_size=4), st.integers()),
+    "controller": st.one_of(st.text(max_size=4), st.integers()),
+    "ranges": st.one_of(GIVEN, st.just(((1.0, -1.0), (0.0, 1.0)))),
+    "mirror": st.one_of(st.integers(), st.text(max_size=2)),
+}
+LQR_BAD = {"values": BASIN_BAD["values"] | st.just([1.0]),
+           "family": BASIN_BAD["family"], "weights": st.one_of(GIVEN, st.text(max_size=3))}
+
+
+@fuzz(80)
+@given(name=st.sampled_from(S.morphing()), which=st.sampled_from(["basin", "lqr"]),
+       data=st.data())
+def test_basin_and_lqr_refuse_before_any_work(name, which, data):
+    """Every morphing system (the described ones too): a bad option of basin or lqr is
+    InputError before a run starts (a draw the function accepts would run: too slow)."""
+    table = BASIN_BAD if which == "basin" else LQR_BAD
+    option = data.draw(st.sampled_from(sorted(table)))
+    value = data.draw(table[option])
+    if option == "family" and value in [f.name for f in S.SYSTEMS[name].families] or (
+            option == "controller" and value in controllers.available(name)):
+        return
+    call = basin_mod.basin if which == "basin" else lqr_mod.lqr
+    assert rejected(lambda: call(name, **{option: value}))
