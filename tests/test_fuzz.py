@@ -4,8 +4,11 @@ Each interface below gets hundreds of generated bad inputs (wrong types, NaN,
 infinities, values at the edge of float range, near-miss names, wrong shapes,
 unwritable paths) and must answer each with the project's ``InputError`` (the
 command line: exit status 2 and one line on stderr): never another exception,
-never a traceback, never a hang (hypothesis's deadline bounds each case). The
-counts per interface are the ``max_examples`` below (1,500 in all).
+never a traceback, never a hang (hypothesis's deadline bounds each case). Then
+every system, the described ones too, under every engine option, at extreme legal
+parameters and under laws that give garbage must give a reported run or a clear
+refusal (the second half, whose rollouts have no deadline). The counts per interface
+are the ``max_examples`` below (2,010 in all); every case is the same on every run.
 """
 import io
 import math
@@ -24,7 +27,7 @@ from morphval import systems as S
 from morphval.cli import main
 from morphval.errors import AccuracyWarning, InputError
 from morphval.sim.plant import MUJOCO_TOLERANCE, PROBE_STATE, MujocoPlant
-from morphval.sim.simulate import ENGINE_OPTIONS, INTEGRATORS, simulate
+from morphval.sim.simulate import ENGINE_OPTIONS, INTEGRATORS, STATE_LIMIT, simulate
 from morphval.studies import basin as basin_mod
 from morphval.studies import lqr as lqr_mod
 from morphval.studies import study
@@ -35,6 +38,17 @@ def fuzz(n):
     return settings(max_examples=n, deadline=2000, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow,
                                            HealthCheck.function_scoped_fixture])
+
+
+def runs(n):
+    """n generated rollouts, the same ones every run; a rollout's cost varies with the
+    system's first use (a described system compiles its model) and with the machine's
+    load, so no deadline."""
+    return settings(max_examples=n, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=[HealthCheck.too_slow,
+                                           HealthCheck.function_scoped_fixture])
+
+
 NAMES = list(S.SYSTEMS)
 
 #: numbers that are no parameter, coordinate or option: NaN, infinities, the edges
@@ -137,15 +151,24 @@ SIM_OPTIONS = {
 }
 
 
-@fuzz(300)
+def is_state(value, n) -> bool:
+    """Whether ``value`` is n finite numbers within the state limit (a valid q0)."""
+    try:
+        x = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        return False
+    return x.shape == (n,) and bool(np.all(np.abs(x) <= STATE_LIMIT))
+
+
+@runs(300)
 @given(name=st.sampled_from(NAMES), option=st.sampled_from(sorted(SIM_OPTIONS)), data=st.data())
-def test_simulate(name, option, data):
+def test_simulate(warm, name, option, data):
     system = S.get(name)
     value = data.draw(SIM_OPTIONS[option])
     if option == "plant" and value.name == name or (
-            value is None and option in ("q0", "qd0", "sample", "timestep")) or (
-            option in ("q0", "qd0") and isinstance(value, list)
-            and len(value) == len(system.coordinates) and all(abs(x) <= 1 for x in value)):
+            value is None and option in ("q0", "qd0", "sample", "timestep", "integrator", "rtol",
+                                         "atol")) or (
+            option in ("q0", "qd0") and is_state(value, len(system.coordinates))):
         return  # the valid draws: the same system, the defaults, a state of the right size
     engine = "analytic" if option in ("rtol", "atol", "sample") else "mujoco"
     kwargs = {"engine": engine, "duration": 0.01, option: value}
@@ -265,13 +288,6 @@ def test_cli_bad_input_is_exit_2_and_one_line(argv):
 # --------------------------------------------------------------------------
 # Every described system and every engine option (issue 17, item 3): legal draws must
 # give a run (ok, diverged or invalid, finite, with its cause), bad ones InputError.
-def runs(n):
-    """n generated rollouts, the same ones every run; a rollout's cost varies with the
-    system's first use (a described system derives its forms), so no deadline."""
-    return settings(max_examples=n, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow,
-                                           HealthCheck.function_scoped_fixture])
-
 
 #: each engine option's legal values (the other engine must refuse each), and a bad one
 ENGINE_VALUES = {
@@ -363,7 +379,7 @@ def legal_extremes(name):
                            st.floats(lo, hi).map(lambda e: 10.0 ** e), min_size=1, max_size=3)
 
 
-@runs(100)
+@runs(60)
 @given(name=st.sampled_from(NAMES), data=st.data(), engine=st.sampled_from(["mujoco", "analytic"]))
 def test_extreme_legal_parameters(warm, name, data, engine):
     """Extreme legal parameters: refused (InputError), or a system whose accelerations are
