@@ -17,7 +17,7 @@ from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import controllers
@@ -334,13 +334,15 @@ def test_every_system_and_engine_option(warm, name, options):
     if "plant" in options:
         options["plant"] = plant_of(system, options["plant"])
     foreign = [o for o in ENGINE_OPTIONS if o in options
-               and ENGINE_OPTIONS[o][0] != engine and options[o] is not None]
+               and ENGINE_OPTIONS[o][0] != engine and options[o] not in (None, False)]
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", AccuracyWarning)
             traj = simulate(system, duration=DURATION, **options)
-    except InputError:
+    except InputError as exc:
+        event(f"refused: {exc.name}")
         return
+    event(f"ran: {traj.status}")
     assert not foreign, f"{engine} ignored {foreign}"
     check_run(traj)
     settings_ = traj.settings
