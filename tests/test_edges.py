@@ -13,7 +13,7 @@ from controllers.base import Controller, guard
 from morphval import systems as S
 from morphval.errors import AccuracyWarning, InputError
 from morphval.sim.plant import MUJOCO_TOLERANCE, MujocoPlant
-from morphval.sim.simulate import ENGINE_OPTIONS, ENGINES, simulate
+from morphval.sim.simulate import ENGINE_NAMES, ENGINE_OPTIONS, ENGINES, simulate
 from morphval.systems import mjcf_util as mu
 
 DT = 1e-3   # MuJoCo's step, and the analytic runs' output sample below
@@ -99,7 +99,7 @@ def test_each_engine_refuses_the_others_options(option):
     value = {"integrator": "Euler", "timestep": 1e-3, "stages": True, "sample": 1e-3,
              "rtol": 1e-8, "atol": 1e-9, "hold": 1e-3}[option]
     other = next(e for e in ENGINES if e != owner)
-    with pytest.raises(InputError, match=f"^{option}: is for the {owner} engine"):
+    with pytest.raises(InputError, match=f"^{option}: is for the {ENGINE_NAMES[owner]} engine"):
         simulate(S.get("cart_pole"), engine=other, duration=0.01, **{option: value})
     assert simulate(S.get("cart_pole"), engine=owner, duration=0.01, **{option: value}).ok
 

@@ -57,6 +57,7 @@ PROGRESS_STEPS = 100_000
 #: the shortest rollout, in the form's time units (a tenth of a microsecond)
 MIN_DURATION = 1e-7
 ENGINES = ("mujoco", "analytic")
+ENGINE_NAMES = {"mujoco": "MuJoCo", "analytic": "analytic"}
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 #: what the chunk's replay restores: a bit-identical restart (warm start included)
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -229,8 +230,8 @@ def _check_engine_options(engine: str, **given) -> None:
     for name, value in given.items():
         owner, why = ENGINE_OPTIONS[name]
         if owner != engine and value is not None:
-            raise E.InputError(name, f"is for the {owner} engine, not the {engine} engine: "
-                               f"{why}")
+            raise E.InputError(name, f"is for the {ENGINE_NAMES[owner]} engine, not the "
+                               f"{ENGINE_NAMES[engine]} engine: {why}")
 
 
 def _check_steps(steps: float, what: str) -> None:
