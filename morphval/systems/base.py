@@ -110,17 +110,29 @@ def param(default: float, unit: str, doc: str, *, minimum: float | None = None,
     return field(default=default, metadata=meta)
 
 
+def _parameter_float(name: str, value) -> float:
+    """A parameter's value as a float: a real number (not a bool), within float range."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ParameterError(name, f"must be a number, got {value!r}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise ParameterError(name, f"must be of magnitude at most {PARAM_MAGNITUDE[1]:g}, got "
+                             f"an integer of {len(str(abs(int(value))))} digits") from None
+
+
 @dataclass(frozen=True)
 class Params:
     """Base of the per-system parameter dataclasses (SI units, thesis names)."""
 
     def __post_init__(self):
+        for f in fields(self):   # floats first: ``derive`` computes with them
+            value = getattr(self, f.name)
+            if value is not None:
+                object.__setattr__(self, f.name, _parameter_float(f.name, value))
         self.derive()
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-                raise ParameterError(f.name, f"must be a number, got {value!r}")
-            value = float(value)
+            value = _parameter_float(f.name, getattr(self, f.name))
             if not math.isfinite(value):
                 raise ParameterError(f.name, f"must be finite, got {value}")
             unit = f.metadata["unit"]
@@ -276,9 +288,25 @@ class Equations:
             return self.mass_matrix(q).LUsolve(rhs)
         n = len(self.coordinates)
         m = np.shape(self._input(self.p, NUMPY))[1]
-        return self.accelerations_of(vector("q", q, n, limit=STATE_MAGNITUDE),
-                                     vector("qd", qd, n, limit=STATE_MAGNITUDE),
-                                     vector("u", u, m, limit=STATE_MAGNITUDE))
+        q = vector("q", q, n, limit=STATE_MAGNITUDE)
+        with np.errstate(all="ignore"):
+            try:
+                qdd = self.accelerations_of(q, vector("qd", qd, n, limit=STATE_MAGNITUDE),
+                                            vector("u", u, m, limit=STATE_MAGNITUDE))
+            except (np.linalg.LinAlgError, ArithmeticError, ValueError) as exc:
+                qdd, why = None, str(exc)
+            else:
+                why = "a non-finite acceleration"
+        if qdd is None or not np.all(np.isfinite(qdd)):
+            raise InputError(f"parameters of {self.system}", f"M(q) is singular or the "
+                             f"equations overflow at q = {q.tolist()} ({why}): the model is "
+                             f"degenerate at {self._parameters()}")
+        return qdd
+
+    def _parameters(self) -> str:
+        """The parameters (or groups) the equations hold, for a message."""
+        values = vars(self.p) if isinstance(self.p, types.SimpleNamespace) else self.p.asdict()
+        return ", ".join(f"{k} = {float(v):.3g}" for k, v in values.items())
 
     def scalar(self):
         """``accelerations_of`` on lists of floats, returning a list: the equations on the
