@@ -1,6 +1,6 @@
 """``morphval bench --peers``: the same closed loop timed in morphval and in other tools.
 
-The task (the issue's): the cart-pole (thesis section 4.1) with its controlled-Lagrangian
+The task: the cart-pole (thesis section 4.1) with its controlled-Lagrangian
 law (eq 4.1.14), 60 s simulated from q = (x, theta) = (0, 0.3), q' = 0. morphval runs it
 three ways (``sim.simulate``): ``mujoco`` (RK4 at 1 ms, the law held over each step),
 ``analytic`` (DOP853, rtol 1e-11, atol 1e-12, the law continuous inside the right-hand

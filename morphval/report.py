@@ -1,7 +1,7 @@
 """The main job: every check in one run, a short summary and figures.
 
-``write_report(out)`` runs the MuJoCo cross-check of the seven systems, the
-four morphs' vector-field convergence, the errata proofs, the thesis's
+``write_report(out)`` runs the MuJoCo cross-check of the thesis's systems, the
+vector-field convergence of its morphs, the errata proofs, the thesis's
 closed-loop scenarios in MuJoCo and the literature models against the
 rolling-ball contact model; it prints the tables and writes into ``out``:
 ``crosscheck.json``, ``errata.json``, ``scenarios.json``, ``literature.json``,
@@ -162,7 +162,7 @@ def _write_report(out: str, states: int, log) -> bool:
 
     os.makedirs(out, exist_ok=True)
     t0 = time.time()
-    log("cross-checking the seven systems against MuJoCo ...")
+    log("cross-checking the thesis's systems against MuJoCo ...")
     doc = crosscheck.run(states=states, progress=lambda r: log(
         f"  {r.name:<16} {r.states} states: M {r.mass_matrix_rel_err:.1e}, "
         f"bias {r.bias_rel_err:.1e}"))
@@ -204,7 +204,7 @@ def _write_report(out: str, states: int, log) -> bool:
     from .output import figures
 
     figure_paths = figures.draw({sc.name: (sc, v, tr) for sc, v, tr in runs}, out)
-    log("growth studies of the four morphs (MuJoCo, open and closed loop) ...")
+    log("growth studies of the thesis's morphs (MuJoCo, open and closed loop) ...")
     studies = run_studies(out, log)
     st_table = study.summary_table(studies)
     print("\n" + st_table, flush=True)

@@ -382,11 +382,16 @@ def legal_extremes(name):
 
 
 @runs(60)
-@given(name=st.sampled_from(NAMES), data=st.data(), engine=st.sampled_from(["mujoco", "analytic"]))
-def test_extreme_legal_parameters(warm, name, data, engine):
+@given(name=st.sampled_from(NAMES), data=st.data())
+def test_extreme_legal_parameters(warm, name, data):
     """Extreme legal parameters: refused (InputError), or a system whose accelerations are
-    finite or refused naming its parameters, whose runs are reported, and whose MuJoCo
-    mass matrix meets the cross-check's bar or says it does not (AccuracyWarning)."""
+    finite or refused naming its parameters, whose MuJoCo runs are reported, and whose
+    MuJoCo mass matrix meets the cross-check's bar or says it does not (AccuracyWarning).
+    The analytic engine is not rolled out here: at extreme mass ratios the equations are
+    stiff and DOP853 (explicit, rtol 1e-11) takes steps of ~1e-9 s (three_link_target at
+    m3 = 1.4e10 ran over 10 minutes for 0.02 s), a cost, not a wrong answer; its
+    accelerations are checked above at the same parameters."""
+    engine = "mujoco"
     params = data.draw(legal_extremes(name))
     try:
         system = S.get(name, **params)

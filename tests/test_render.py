@@ -175,8 +175,8 @@ def test_moving_part_framed_at_1000x_default(gl, name):
 def test_label_burns_the_top_band_only():
     frame = np.full((H, W, 3), 40, np.uint8)
     out = L.burn_label(frame.copy(), ["rotary pendulum", "R = 215 m = 1000 l", "t = 1 s"],
-                       L._font(H))
-    band = 6 + 3 * L.label_step(L._font(H))
+                       L.font(H))
+    band = 6 + 3 * L.label_step(L.font(H))
     assert (out[:band] != 40).any()
     assert (out[band:] == 40).all()
     assert "= 1000 l" in L.growth_text(SYSTEMS["rotary_pendulum"]().grow(215.0))
@@ -292,7 +292,7 @@ def test_stop_label_says_status_time_and_cause():
     assert text.startswith("diverged at t = 1.25 s: MuJoCo warning mjWARN_BADQACC")
     text = L.stop_text("invalid", 2.0, "slip", True, 0.5)  # a dimensionless clock
     assert text.startswith("invalid at t = 1 s (t/gamma = 2): slip")
-    font = L._font(H)
+    font = L.font(H)
     lines = L.wrap([text * 3], font, W)
     assert len(lines) > 1 and all(L.text_width(s, font) <= W - 8 for s in lines)
 

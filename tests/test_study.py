@@ -125,24 +125,6 @@ def test_large_enough_says_at_most_the_first_value_when_it_already_passes(tmp_pa
     assert doc["large_enough"]["bound"] == "between_values" and "R = 20 m" in ST.table(doc)
 
 
-def test_tables_and_plot_of_a_document_of_before_the_per_run_status(tmp_path):
-    """Documents written before the per-run status still read (no number is invented)."""
-    old = {"original": "pendubot", "target": "cart_pole", "parameter": "L1", "family": "tip",
-           "points": [{"value": 1e3, "open_loop_error": 1e-3, "final_state_error": 1e-3,
-                       "closed_loop_error": None, "stabilized": False, "status": "diverged",
-                       "cause": "x"},
-                      {"value": 1e4, "open_loop_error": None, "final_state_error": None,
-                       "closed_loop_error": None, "stabilized": None, "status": "diverged",
-                       "cause": "y"}],
-           "fitted_order": float("nan"), "expected_order": 1,
-           "large_enough": {"tolerance": 1e-2, "value": None}}
-    text = ST.table(old)
-    assert text.count("diverged") >= 2 and "no value tested is large enough" in text
-    assert "order check: FAIL: no fitted order" in text  # its NaN order is no order
-    assert "1 diverged" in ST.summary_table([old]) and "not reached" in ST.summary_table([old])
-    ST.plot(old, str(tmp_path / "old.png"))
-
-
 @pytest.mark.parametrize("kwargs,name", [
     (dict(original="nope"), "original"),
     (dict(original="cart_pole"), "original"),

@@ -112,7 +112,7 @@ def check_system(name: str, *, states: int = 100, n_random: int = 3, seed: int =
 
 
 def check_morphs(names=None, *, engines=("analytic", "mujoco"), seed: int = 0):
-    """Every morph in ``names`` (default: all four) for every family and engine."""
+    """Every morph in ``names`` (default: every system that morphs) for every family and engine."""
     results = []
     for name in morphing() if names is None else names:
         if lookup(name).target is None:

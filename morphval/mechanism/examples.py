@@ -1,4 +1,4 @@
-"""The thesis's seven systems, and four more, written as descriptions.
+"""The thesis's systems, and the systems beyond it, written as descriptions.
 
 Each thesis system's description has its parameters (names, units, defaults,
 lower bounds: its ``Params``), coordinates and inputs, so that the equations
@@ -163,7 +163,7 @@ TWO_LINK = Mechanism(
 
 # ---- beyond the thesis -----------------------------------------------------
 #: The acrobot: the pendubot's arm, parameters and defaults, with the elbow torque u
-#: (on the relative q2, so B = [0, 1]^T) as its only input; ``examples/acrobot.py``.
+#: (on the relative q2, so B = [0, 1]^T) as its only input.
 ACROBOT = _two_links("acrobot_described", "acrobot, described", ("q2",))
 
 

@@ -206,7 +206,7 @@ class Limit:
 
     def asdict(self) -> dict:
         """A JSON-able summary: expressions as strings."""
-        s = _text
+        s = as_text
         return {
             "family": {"name": self.family.name, "parameter": self.family.parameter,
                        "rules": dict(self.family.rules),
@@ -236,7 +236,7 @@ class Limit:
                 rf"{sp.latex(self.gravity)} = {sp.latex(self.input_matrix)} u, \quad q = {q}")
 
 
-def _text(x):
+def as_text(x):
     import sympy as sp
 
     if x is None:

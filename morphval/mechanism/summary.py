@@ -26,7 +26,7 @@ import dataclasses
 
 from ..errors import InputError
 from .description import Mechanism
-from .limit import _text
+from .limit import as_text
 from .verify import star_text, star_words
 
 
@@ -132,13 +132,13 @@ def document(source, *, grow: str | None = None, family: str | None = None,
     doc = {"system": name,
            "parameters": [{"name": n, "unit": u} for n, u in params],
            "coordinates_full": [{"name": str(q), "unit": u} for q, u in zip(lag.q, units)],
-           "equations": {"M": _text(lag.mass_matrix),
-                         "Cqd": _text((lag.bias - lag.gravity).applyfunc(_simplify)),
-                         "G": _text(lag.gravity), "B": _text(lag.B)},
-           "repeating": list(dim.repeating), "gamma": _text(dim.gamma),
+           "equations": {"M": as_text(lag.mass_matrix),
+                         "Cqd": as_text((lag.bias - lag.gravity).applyfunc(_simplify)),
+                         "G": as_text(lag.gravity), "B": as_text(lag.B)},
+           "repeating": list(dim.repeating), "gamma": as_text(dim.gamma),
            "pi_groups": [{"name": g.name, "expression": g.ratio} for g in dim.groups],
-           "dimensionless": {"M": _text(dim.mass_matrix), "Cqd": _text(dim.coriolis),
-                             "G": _text(dim.gravity), "B": _text(dim.input_matrix)},
+           "dimensionless": {"M": as_text(dim.mass_matrix), "Cqd": as_text(dim.coriolis),
+                             "G": as_text(dim.gravity), "B": as_text(dim.input_matrix)},
            "coordinates": None, "order": None, "target": None, "sufficient_conditions": None,
            "equilibria": None}
     if lim is None:

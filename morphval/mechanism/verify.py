@@ -53,11 +53,11 @@ class Difference:
 
     def asdict(self) -> dict:
         return {"star": star_text(self.star), "term": self.term, "entry": self.entry,
-                "limit": lim_mod._text(self.limit), "target": lim_mod._text(self.target)}
+                "limit": lim_mod.as_text(self.limit), "target": lim_mod.as_text(self.target)}
 
     def __str__(self) -> str:
-        return (f"at {star_words(self.star)}: {self.entry} is {lim_mod._text(self.limit)} in "
-                f"the limit, {lim_mod._text(self.target)} in the target")
+        return (f"at {star_words(self.star)}: {self.entry} is {lim_mod.as_text(self.limit)} in "
+                f"the limit, {lim_mod.as_text(self.target)} in the target")
 
 
 @dataclass(frozen=True)

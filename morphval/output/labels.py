@@ -8,7 +8,7 @@ import numpy as np
 from ..systems import System
 
 
-def _font(height: int):
+def font(height: int):
     from PIL import ImageFont
 
     size = max(9, round(height / 26))
@@ -143,7 +143,7 @@ def end_text(at: float, dimensionless: bool, gamma: float | None) -> str:
     return f"the run ends at {when} (picture frozen from here)"
 
 
-def _time_text(t: float, dimensionless: bool, gamma: float | None) -> str:
+def time_text(t: float, dimensionless: bool, gamma: float | None) -> str:
     if dimensionless:
         return f"t/gamma = {t:7.3f}   t = {t * gamma:.3g} s"
     if gamma:

@@ -35,9 +35,9 @@ from .. import errors, progress
 from ..sim.trajectory import Trajectory
 from ..systems import System
 from .camera import CameraPlan, SystemView
-from .labels import (_font, _time_text, band_height, burn_banner, burn_label, end_text,
+from .labels import (font, time_text, band_height, burn_banner, burn_label, end_text,
                      growth_text, stop_text, wrap)
-from .video import _check_output, _VideoOut, frame_times
+from .video import check_output, VideoOut, frame_times
 
 
 @dataclass
@@ -57,7 +57,7 @@ class _Panel:
     plan: CameraPlan | None = None
 
     def lines(self, i: int) -> list:
-        return list(self.headline) + [_time_text(self.times[i], self.dimensionless, self.gamma)]
+        return list(self.headline) + [time_text(self.times[i], self.dimensionless, self.gamma)]
 
     def banner(self, i: int) -> list:
         """The stop notice, from the frame at which the run stopped on."""
@@ -115,12 +115,12 @@ def plan(panels, width, height, match_framing=False):
     """Plan every panel's cameras (``_Panel.plan``), the label's and the banner's bands
     kept clear; ``match_framing``: one half-height, in reference lengths, for all
     panels. Returns the label's font."""
-    font = _font(height)
+    face = font(height)
     last = len(panels[0].times) - 1
-    top = max(len(wrap(p.lines(i), font, width)) for p in panels for i in (0, last))
-    bottom = max(len(wrap(p.banner(last), font, width)) for p in panels)
-    reserve = min(0.3, band_height(top, font) / height)
-    bottom_reserve = min(0.25, band_height(bottom, font) / height)
+    top = max(len(wrap(p.lines(i), face, width)) for p in panels for i in (0, last))
+    bottom = max(len(wrap(p.banner(last), face, width)) for p in panels)
+    reserve = min(0.3, band_height(top, face) / height)
+    bottom_reserve = min(0.25, band_height(bottom, face) / height)
     for p in panels:
         p.plan = p.view.plan_camera(p.q, p.qd, top_reserve=reserve,
                                     bottom_reserve=bottom_reserve)
@@ -129,7 +129,7 @@ def plan(panels, width, height, match_framing=False):
         for p in panels:
             p.plan = p.view.plan_camera(p.q, p.qd, at_least=common, top_reserve=reserve,
                                         bottom_reserve=bottom_reserve)
-    return font
+    return face
 
 
 def _write(panels, path, fps, width, height, match_framing=False) -> dict:
@@ -139,7 +139,7 @@ def _write(panels, path, fps, width, height, match_framing=False) -> dict:
     started = time.perf_counter()
     names = " | ".join(p.view.system.name for p in panels)
     try:
-        with _VideoOut(path, fps, width * len(panels), height) as out, \
+        with VideoOut(path, fps, width * len(panels), height) as out, \
                 progress.bar(frames, desc=f"render {names}", unit="frame") as bar:
             for i in range(frames):
                 images = []
@@ -191,7 +191,7 @@ def render_trajectory(traj: Trajectory, path, *, fps: float = 30, width: int = 4
     width, height, seconds (of video), the run's ``status``, ``diverged_at``
     and ``cause``, how many frames are frozen, the render speed and camera.
     """
-    path = _check_output(path, fps, width, height)
+    path = check_output(path, fps, width, height)
     if not isinstance(traj, Trajectory):
         raise ValueError(f"traj must be a sim.trajectory.Trajectory, got {type(traj).__name__}")
     if len(traj.t) == 0:
@@ -228,7 +228,7 @@ def render_side_by_side(original: Trajectory, target: Trajectory, path, *, fps: 
     ``render_trajectory`` (``status`` ``ok`` only when both are; ``diverged_at``
     and ``cause`` of the first that stopped), plus each rollout's status.
     """
-    path = _check_output(path, fps, width, height)
+    path = check_output(path, fps, width, height)
     for name, traj in (("original", original), ("target", target)):
         if not isinstance(traj, Trajectory) or traj.form == "full" or len(traj.t) == 0:
             raise ValueError(f"{name} must be a non-empty dimensionless or morphed Trajectory")

@@ -1,7 +1,6 @@
 """A growth study's document (``studies.study``) as text and as a figure: the table of
 ``morphval study``, the summary table of the report, and the log-log plot of the errors.
-Reads the document only (documents of before the per-run status too) and imports
-nothing of the studies.
+Reads the document only and imports nothing of the studies.
 """
 from __future__ import annotations
 
@@ -10,16 +9,8 @@ import math
 
 def run_status(point: dict, run: str) -> str | None:
     """How ``run`` ("open_loop" or "closed_loop") of ``point`` ended: "ok", "diverged",
-    "invalid", or None where it did not run. A document of before the per-run status
-    counts a point ``"diverged"`` without the run's error as that run diverged."""
-    if f"{run}_status" in point:
-        return point[f"{run}_status"]
-    if point.get(f"{run}_error") is not None:
-        return "ok"
-    if point.get("status", "ok") != "ok" and (run == "open_loop"
-                                              or point.get("stabilized") is not None):
-        return point["status"]
-    return None
+    "invalid", or None where it did not run."""
+    return point[f"{run}_status"]
 
 
 def _failed(point: dict, run: str) -> bool:

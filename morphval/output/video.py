@@ -8,7 +8,7 @@ import os
 import numpy as np
 
 
-def _check_output(path, fps, width, height) -> str:
+def check_output(path, fps, width, height) -> str:
     path = os.fspath(path)
     if not path.lower().endswith(".mp4"):
         raise ValueError(f"video path must end in .mp4, got {path!r}")
@@ -24,7 +24,7 @@ def _check_output(path, fps, width, height) -> str:
     return path
 
 
-class _VideoOut:
+class VideoOut:
     """H.264 mp4 through mediapy and imageio-ffmpeg's ffmpeg, written atomically."""
 
     def __init__(self, path: str, fps: float, width: int, height: int):

@@ -30,7 +30,7 @@ from ..errors import InputError, real
 from ..systems import System
 from ..systems import mjcf_util as mu
 from .plant import reduction
-from .simulate import BAD_WARNINGS, STATE_LIMIT, _mujoco_warnings_as_results
+from .simulate import BAD_WARNINGS, STATE_LIMIT, mujoco_warnings_as_results
 
 @dataclass
 class BatchRun:
@@ -92,7 +92,7 @@ def closed_loop(system: System, law, q0, qd0, duration: float, *, form: str = "f
         raise InputError("qd0", f"must have the shape of q0 {q0.shape}, got {qd0.shape}")
     duration = real("duration", duration, lo=0, lo_open=True)
     tail = real("tail", tail, lo=0.0, hi=1.0)
-    with _mujoco_warnings_as_results(), np.errstate(all="ignore"):
+    with mujoco_warnings_as_results(), np.errstate(all="ignore"):
         return _Ticks(model, maps, law, q0, qd0, duration, record, goal, state_limit,
                       nthread).run(tail)
 

@@ -515,7 +515,7 @@ class _MujocoRun:
 
 
 @contextlib.contextmanager
-def _mujoco_warnings_as_results():
+def mujoco_warnings_as_results():
     """MuJoCo's warnings are read off ``data.warning`` and reported as the run's status;
     its own log line ("The simulation is unstable") would only repeat them on stderr."""
     previous = mujoco.get_mju_user_warning()
@@ -530,7 +530,7 @@ def _run_mujoco(system, form, variant, controller, q0, qd0, duration, timestep,
                 integrator, family, limit, plant, stages=False):
     # built first: the first PyMJCF use imports dm_control, which installs its own handler
     stepper = _Stepper(system, form, variant, controller, timestep, integrator, family, plant)
-    with _mujoco_warnings_as_results(), (stepper.at_stages() if stages else
+    with mujoco_warnings_as_results(), (stepper.at_stages() if stages else
                                          contextlib.nullcontext()):
         return stepper.run(q0, qd0, duration, limit)
 

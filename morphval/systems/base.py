@@ -1,4 +1,4 @@
-"""What the seven systems share: parameters, the forms of M q'' + C q' + G = B u.
+"""What every system shares: parameters, the forms of M q'' + C q' + G = B u.
 
 Every system is a Lagrangian mechanical system written, as in the thesis (eq
 3.1.21), as
