@@ -21,12 +21,12 @@
     <body name="link1" pos="0 0 0" xyaxes="6.123233995736766e-17 0 -1 -0 1 -0">
       <joint name="q1" class="/" type="hinge" axis="0 -1 0" armature="0" damping="0"/>
       <inertial pos="1 0 0" mass="2" diaginertia="0.66700000000000004 0.66700000000000004 0.66700000000000004"/>
-      <geom name="//unnamed_geom_0" class="/" type="capsule" contype="0" conaffinity="0" size="0.040000000000000001" mass="0" fromto="0 0 0 2 0 0" rgba="0.29999999999999999 0.5 0.80000000000000004 1"/>
+      <geom name="link1_rod" class="/" type="capsule" contype="0" conaffinity="0" size="0.02" mass="0" fromto="0 0 0 2 0 0" rgba="0.29999999999999999 0.5 0.80000000000000004 1"/>
       <geom name="link1_com" class="/" type="sphere" contype="0" conaffinity="0" size="0.025000000000000001" mass="0" pos="1 0 0" rgba="0.90000000000000002 0.59999999999999998 0.20000000000000001 1"/>
       <body name="link2" pos="2 0 0" xyaxes="1 0 0 -0 1 -0">
         <joint name="q2" class="/" type="hinge" axis="0 -1 0" armature="0" damping="0"/>
         <inertial pos="0.5 0 0" mass="1" diaginertia="2.4999999999999999e-13 2.4999999999999999e-13 2.4999999999999999e-13"/>
-        <geom name="//unnamed_geom_2" class="/" type="capsule" contype="0" conaffinity="0" size="0.01" mass="0" fromto="0 0 0 0.5 0 0" rgba="0.29999999999999999 0.5 0.80000000000000004 1"/>
+        <geom name="link2_rod" class="/" type="capsule" contype="0" conaffinity="0" size="0.01" mass="0" fromto="0 0 0 0.5 0 0" rgba="0.80000000000000004 0.80000000000000004 0.80000000000000004 1"/>
         <geom name="link2_com" class="/" type="sphere" contype="0" conaffinity="0" size="0.040000000000000001" mass="0" pos="0.5 0 0" rgba="0.80000000000000004 0.20000000000000001 0.20000000000000001 1"/>
       </body>
     </body>

@@ -21,17 +21,17 @@
     <body name="arm" xyaxes="1 0 0 -0 1 0">
       <joint name="phi" class="/" type="hinge" axis="0 0 1" armature="0" damping="0"/>
       <inertial pos="1 0 0" mass="0.44" diaginertia="4.3999999999999999e-13 4.3999999999999999e-13 4.3999999999999999e-13"/>
-      <geom name="//unnamed_geom_0" class="/" type="capsule" contype="0" conaffinity="0" size="0.02" mass="0" fromto="0 0 0 1 0 0" rgba="0.29999999999999999 0.5 0.80000000000000004 1"/>
+      <geom name="arm_rod" class="/" type="capsule" contype="0" conaffinity="0" size="0.0086" mass="0" fromto="0 0 0 1 0 0" rgba="0.29999999999999999 0.5 0.80000000000000004 1"/>
       <geom name="arm_com" class="/" type="sphere" contype="0" conaffinity="0" size="0.010750000000000001" mass="0" pos="1 0 0" rgba="0.90000000000000002 0.59999999999999998 0.20000000000000001 1"/>
       <body name="pole1" pos="1 0 0" xyaxes="0 6.123233995736766e-17 1 -1 -0 -0">
         <joint name="theta1" class="/" type="hinge" axis="0 1 0" armature="0" damping="0"/>
         <inertial pos="0.215 0 0" mass="0.14000000000000001" diaginertia="1e-14 1e-14 1e-14"/>
-        <geom name="//unnamed_geom_2" class="/" type="capsule" contype="0" conaffinity="0" size="0.0043" mass="0" fromto="0 0 0 0.215 0 0" rgba="0.29999999999999999 0.5 0.80000000000000004 1"/>
+        <geom name="pole1_rod" class="/" type="capsule" contype="0" conaffinity="0" size="0.0043" mass="0" fromto="0 0 0 0.215 0 0" rgba="0.29999999999999999 0.5 0.80000000000000004 1"/>
         <geom name="pole1_com" class="/" type="sphere" contype="0" conaffinity="0" size="0.010750000000000001" mass="0" pos="0.215 0 0" rgba="0.90000000000000002 0.59999999999999998 0.20000000000000001 1"/>
         <body name="pole2" pos="0.215 0 0" xyaxes="1 0 0 -0 1 -0">
           <joint name="theta2" class="/" type="hinge" axis="0 1 0" armature="0" damping="0"/>
           <inertial pos="0.215 0 0" mass="0.14000000000000001" diaginertia="1e-14 1e-14 1e-14"/>
-          <geom name="//unnamed_geom_4" class="/" type="capsule" contype="0" conaffinity="0" size="0.0043" mass="0" fromto="0 0 0 0.215 0 0" rgba="0.29999999999999999 0.5 0.80000000000000004 1"/>
+          <geom name="pole2_rod" class="/" type="capsule" contype="0" conaffinity="0" size="0.0043" mass="0" fromto="0 0 0 0.215 0 0" rgba="0.80000000000000004 0.80000000000000004 0.80000000000000004 1"/>
           <geom name="pole2_com" class="/" type="sphere" contype="0" conaffinity="0" size="0.0172" mass="0" pos="0.215 0 0" rgba="0.80000000000000004 0.20000000000000001 0.20000000000000001 1"/>
         </body>
       </body>

@@ -99,7 +99,8 @@ def test_every_option_a_page_names_exists(page, least):
         if command not in parsers:
             continue
         known = {s for strings, _ in options(parsers[command]) for s in strings}
-        for option in OPTION.findall(rest.replace("\\|", "|")):
+        own = rest.replace("\\|", "\0").split(" | ")[0]   # not what a shell pipe runs next
+        for option in OPTION.findall(own.replace("\0", "|")):
             named += 1
             assert option in known, f"{page} names `{command} {option}`: no such option"
     assert named >= least  # the parse found them (measured: 92 and 35)

@@ -76,7 +76,9 @@ def test_stacked_states_are_the_per_state_ones(name, rng):
     M, bias = plant.stacked(q, qd)
     one = [plant.mass_matrix_and_bias(x, v) for x, v in zip(q, qd)]
     np.testing.assert_array_equal(M, [o[0] for o in one])
-    np.testing.assert_array_equal(bias, [o[1] for o in one])
+    # the bias's reduction J^T f is a sum whose order numpy's batched matmul may choose
+    # apart from the 2-D one: measured 0 on most machines, 1.2e-16 relative on one (ball_beam)
+    np.testing.assert_allclose(bias, [o[1] for o in one], rtol=1e-15, atol=0)
     np.testing.assert_array_equal(plant.stacked_accelerations(q, qd, u),
                                   [plant.accelerations(*x) for x in zip(q, qd, u)])
     for form in ("full", "dimensionless") + (("morphed",) if system.target else ()):
