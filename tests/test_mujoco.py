@@ -61,8 +61,8 @@ def test_contact_variant_has_a_real_sphere_on_a_real_surface(name):
 @pytest.mark.parametrize("name", SYSTEM_NAMES)
 def test_stacked_states_are_the_per_state_ones(name, rng):
     """The cross-check's stacked evaluation (many states at once) against one state at a
-    time. MuJoCo's reduced M, bias and accelerations: the same mj_forward per state,
-    measured bit-identical, so equal is the bar. The analytic forms (elementwise on the
+    time. MuJoCo's reduced M, bias and accelerations: the same mj_forward per state;
+    M is bit-identical, so equal is its bar, the bias and accelerations within rounding. The analytic forms (elementwise on the
     stacked backend, or per state for a described system): rounding in the order of
     the products, measured <= 1e-15 relative; 1e-13 is the bar. The random states are
     the very ones ``random_state`` and ``uniform(-1, 1)`` draw in turn."""
@@ -79,8 +79,9 @@ def test_stacked_states_are_the_per_state_ones(name, rng):
     # the bias's reduction J^T f is a sum whose order numpy's batched matmul may choose
     # apart from the 2-D one: measured 0 on most machines, 1.2e-16 relative on one (ball_beam)
     np.testing.assert_allclose(bias, [o[1] for o in one], rtol=1e-15, atol=0)
-    np.testing.assert_array_equal(plant.stacked_accelerations(q, qd, u),
-                                  [plant.accelerations(*x) for x in zip(q, qd, u)])
+    np.testing.assert_allclose(plant.stacked_accelerations(q, qd, u),   # solves of that bias:
+                               [plant.accelerations(*x) for x in zip(q, qd, u)],  # 2.7e-16
+                               rtol=1e-15, atol=0)
     for form in ("full", "dimensionless") + (("morphed",) if system.target else ()):
         e = system.equations(form)
         stacked = e.stacked()
