@@ -41,6 +41,11 @@ def start(script):
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
 
 
+#: the tests that read the scripts' outputs run on one xdist worker (``--dist loadgroup``),
+#: so that the module fixture runs the five scripts once, not once per worker
+SCRIPTS_RUN_ONCE = pytest.mark.xdist_group("ledger")
+
+
 @pytest.fixture(scope="module")
 def outputs():
     """Run the five scripts concurrently: name -> (output, exit status). A few minutes of CPU in
@@ -75,18 +80,21 @@ def test_the_declared_counts_are_the_scripts_checks():
         assert len(re.findall(r"\bchk\(", (LEDGER / name).read_text())) == relations, name
 
 
+@SCRIPTS_RUN_ONCE
 def test_every_script_runs_to_the_end(outputs):
     for name, (text, status) in outputs.items():
         why = incomplete(text, status, RELATIONS[name])
         assert not why, f"{name}: {why}\n{text[-2000:]}"
 
 
+@SCRIPTS_RUN_ONCE
 def test_every_printed_equation_holds_or_is_an_erratum(outputs):
     for name, (text, _) in outputs.items():
         bad = [" ".join(v) for v in verdicts(text) if v[0] in ("FAIL", "ERRATUM-HOLDS")]
         assert not bad, f"{name}: {bad}"
 
 
+@SCRIPTS_RUN_ONCE
 def test_ledger_errata_are_the_package_errata(outputs):
     found = {eq for text, _ in outputs.values() for tag, eq in verdicts(text) if tag == "ERRATUM"}
     listed = {e.equation for e in ERRATA if e.topic == "motion"}
