@@ -76,6 +76,14 @@ def test_no_module_imports_a_layer_above_its_own():
     assert not upward, upward
 
 
+def _fresh(code: str) -> str:
+    """The last line ``code`` prints in a fresh Python process, which must succeed."""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, cwd=ROOT)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done.stdout.splitlines()[-1]
+
+
 def _loaded_after_importing(layer: list[str]) -> set[str]:
     """The top-level names of the package's modules loaded in a fresh process that
     imports every module of ``layer`` and asks the registry (if it loaded) for every
@@ -88,10 +96,7 @@ def _loaded_after_importing(layer: list[str]) -> set[str]:
             "    list(sys.modules['morphval.systems'].SYSTEMS)\n"
             "print(json.dumps(sorted({m.split('.')[1] for m in sys.modules "
             "if m.startswith('morphval.')})))\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=300, cwd=ROOT)
-    assert done.returncode == 0, done.stderr[-2000:]
-    return set(json.loads(done.stdout.splitlines()[-1]))
+    return set(json.loads(_fresh(code)))
 
 
 @pytest.mark.parametrize("layer", LAYERS[:-1], ids=lambda layer: layer[0])
@@ -109,10 +114,7 @@ def test_the_registry_holds_the_thesis_systems_and_the_described_ones():
             "every = {n: c.__module__ for n, c in systems.SYSTEMS.items()}\n"
             "assert callable(mechanism.described)  # the function, not a subpackage's name\n"
             "print(json.dumps([alone, every]))\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=300, cwd=ROOT)
-    assert done.returncode == 0, done.stderr[-2000:]
-    alone, every = json.loads(done.stdout.splitlines()[-1])
+    alone, every = json.loads(_fresh(code))
     assert len(every) == 13, every  # the thesis's seven and section 7.2's three with targets
     assert list(every)[:len(alone)] == alone  # the thesis's systems first, in their order
     assert all(every[n].startswith("morphval.systems.") for n in alone)
@@ -133,7 +135,4 @@ def test_a_dask_worker_knows_the_provided_systems():
             "cls = distributed._run_shipped(systems.lookup, ['morphval.mechanism.beyond'], [], "
             "'acrobot')\n"
             "print(cls.__module__)\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=300, cwd=ROOT)
-    assert done.returncode == 0, done.stderr[-2000:]
-    assert done.stdout.split() == ["morphval.mechanism.beyond.acrobot"]
+    assert _fresh(code) == "morphval.mechanism.beyond.acrobot"
