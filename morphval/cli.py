@@ -141,7 +141,7 @@ def run_verdict(command: str, traj) -> int:
 # ---------------------------------------------------------------------------
 # commands
 def cmd_model(args) -> int:
-    from .systems.mjcf_util import compile_model
+    from .systems.mjcf_util import compile_model, xml
 
     if args.output:
         E.output_file("-o", args.output, (".xml",))
@@ -149,13 +149,13 @@ def cmd_model(args) -> int:
     system.check_variant(args.variant)
     root = system.mjcf(args.variant)
     compile_model(root)  # a model that does not compile is never written
-    xml = root.to_xml_string()
+    text = xml(root)
     if args.output:
         with whole_or_none(args.output), open(args.output, "w") as f:
-            f.write(xml)
+            f.write(text)
         progress(f"wrote {args.output} ({system.name}, {args.variant})")
     else:
-        sys.stdout.write(xml)
+        sys.stdout.write(text)
     return EXIT_OK
 
 

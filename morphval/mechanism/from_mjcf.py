@@ -53,7 +53,8 @@ axis points to its first child's joint (so that child sits at the link's tip,
 slid body keeps its parent's axis (``description``), so its first child may
 also lie ``H_<body>`` across. Further children sit at (``l_<joint>``,
 ``h_<joint>``), the mass centre at (``Lc_<body>``, ``Hc_<body>``); the mass is
-``m_<body>``, the centroidal inertia about the normal ``I_<body>``.
+``m_<body>``, the centroidal inertia about the normal ``I_<body>`` (0 where below
+``NEGLIGIBLE_INERTIA`` of m size^2: a point mass's MuJoCo inertia).
 
 **Joints.** A hinge's zero is the body's axis angle less its parent's, less
 sense * ref, so that the description's q is MuJoCo's qpos exactly (the model
@@ -133,6 +134,11 @@ from .description import WORLD, Actuator, Hinge, Link, Mechanism, Parameter, Sli
 PLANAR_TOLERANCE = 1e-10
 #: offsets below this fraction of the mechanism's size are rounding: read as 0
 ROUNDING = 1e-12
+#: an inertia below this fraction of its body's m size^2 (size: the mechanism's) changes M
+#: by less than that, far below the 1e-9 bar: read as 0 (a point mass's MuJoCo inertia,
+#: ``mjcf_util.point_inertia``: 1e-12 m L^2, or its 1e-14 kg m^2 floor, up to 1.1e-12 m L^2
+#: on the thesis models, which the description's 1e-9 kg m^2 bound would refuse)
+NEGLIGIBLE_INERTIA = 1e-11
 #: an angle within this (rad) of a rational multiple of pi (denominator up to
 #: ``PI_DENOMINATOR``) is that multiple, and a residue is kept to this grid: the frames'
 #: rotations round at 1e-16 rad, and 1e-12 rad moves M and the bias by 1e-12 relative,
@@ -516,7 +522,9 @@ class _Reader:
         centre = masses @ centres / mass if mass > 0 else self.point(d.xanchor[m.body_jntadr[body]])
         inertia = sum(moments) + masses @ np.sum((centres - centre) ** 2, axis=1)
         largest = max((m.body_inertia[k].max() for k in members), default=0.0)
-        return mass, centre, (0.0 if inertia <= ROUNDING * largest else float(inertia))
+        size = self.tiny / ROUNDING
+        negligible = max(ROUNDING * largest, NEGLIGIBLE_INERTIA * mass * size ** 2)
+        return mass, centre, (0.0 if inertia <= negligible else float(inertia))
 
     # parameters
     def value(self, name: str, unit: str, x: float, doc: str, tiny: float = 0.0):

@@ -20,6 +20,7 @@ import pkgutil
 import sys
 
 from .base import FORMS, BasinSettings, Framing, GrowthFamily, ParameterError, System
+from .mjcf_util import xml
 from ..errors import InputError
 
 class _Registry(dict):
@@ -185,7 +186,7 @@ def default_models() -> dict[str, str]:
             continue
         for variant in cls.variants:
             suffix = "" if variant == "joint" else f"_{variant}"
-            models[f"{name}{suffix}.xml"] = cls().mjcf(variant).to_xml_string()
+            models[f"{name}{suffix}.xml"] = xml(cls().mjcf(variant))
     return models
 
 

@@ -159,6 +159,32 @@ def motor(root, name: str, joint, gear: float = 1.0) -> None:
     root.actuator.add("motor", name=name, joint=joint, gear=(gear,), ctrllimited=False)
 
 
+def xml(root) -> str:
+    """The MJCF text of a PyMJCF root that PyMJCF itself reads back, as MuJoCo does.
+
+    PyMJCF writes its top-level default class as ``<default><default class="/">``
+    and then refuses the name it wrote ("an identifier cannot contain a '/'"; the
+    workaround dm_control's maintainers give in google-deepmind/dm_control issue 454):
+    the class's contents become the top-level default's, MuJoCo's class "main", and
+    the elements of that class no longer name it."""
+    import xml.etree.ElementTree as ET
+
+    tree = ET.fromstring(root.to_xml_string())
+    outer = tree.find("default")
+    inner = None if outer is None else outer.find("default[@class='/']")
+    if inner is not None:
+        outer.remove(inner)
+        outer.extend(list(inner))
+        if not len(outer):
+            tree.remove(outer)
+    for element in tree.iter():  # elements of the top-level class need not name it
+        for key in ("class", "childclass"):
+            if element.get(key) == "/":
+                del element.attrib[key]
+    ET.indent(tree)
+    return ET.tostring(tree, encoding="unicode") + "\n"
+
+
 def compile_model(root):
     """The MjModel of a PyMJCF root; a model MuJoCo rejects is bad input, named."""
     import mujoco
