@@ -673,6 +673,52 @@ def add_mujoco_settings(p, timestep: bool = True) -> None:
                        help="MuJoCo's timestep [s] (default: the model's own, 1e-3; contact 1e-4)")
 
 
+def add_transfer_parser(sub, common) -> None:
+    """``morphval transfer``: the target's law carried to the original as it grows."""
+    p = sub.add_parser("transfer", parents=[common],
+                       help="a law of the target carried to the original at each size: "
+                            "stabilized, distance, settling, peak input, large enough")
+    p.add_argument("system", metavar="ORIGINAL")
+    add_system_file(p)
+    p.add_argument("--controller", metavar="LAW", default=None,
+                   help="a law of the target (default: its own, else lqr; a --system-file "
+                        "may register one)")
+    p.add_argument("--family", help="growth family (arms: tip, uniform_rod)")
+    p.add_argument("--values", metavar="V,V,...", help="growth values [m] (default: 3 decades)")
+    p.add_argument("--corrected", action="store_true",
+                   help="also the corrected law u_t + epsilon u1 (first order cancelled)")
+    p.add_argument("--tolerance", type=float, default=1e-2,
+                   help="the closed-loop distance 'large enough' keeps below")
+    p.add_argument("--horizon", type=float, default=None, metavar="T",
+                   help="closed-loop horizon, t/gamma (default: 10 of the target's slowest "
+                        "time constants)")
+    p.add_argument("--scheduler", metavar="ADDRESS|local", default=None,
+                   help="run the values on a Dask cluster: a scheduler's address or 'local'")
+    p.add_argument("--out", default="transfer", metavar="DIR")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_transfer)
+
+
+def cmd_transfer(args) -> int:
+    """Exit 0 when some sampled size is large enough (and a correction asked for did not
+    fail), else 1: nothing large enough is a law that does not carry."""
+    from .studies import transfer
+
+    check_names([args.system])
+    values = parse_values(args.values)
+    E.real("--tolerance", args.tolerance, lo=0, lo_open=True)
+    E.output_dir("--out", args.out)
+    doc = transfer.transfer(args.system, controller=args.controller, family=args.family,
+                            values=values, corrected=args.corrected, tolerance=args.tolerance,
+                            horizon=args.horizon, scheduler=args.scheduler, progress=progress)
+    paths = transfer.write(doc, args.out)
+    from .output import transfer_view
+
+    emit(doc, args.json, transfer_view.table(doc) + f"\nwritten to {', '.join(paths)}")
+    failed = doc["corrected"] is not None and doc["corrected"]["failure"]
+    return EXIT_OK if doc["large_enough"] is not None and not failed else EXIT_FAILED
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="morphval", description="Physics validation of morphing mechanical systems (MuJoCo).")
@@ -775,6 +821,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write DIR/lqr_<system>_<family>.json and .png")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_lqr)
+
+    add_transfer_parser(sub, common)
 
     p = sub.add_parser("basin", parents=[common],
                        help="basins of attraction of the law as R or L1 grows, beside the target's")

@@ -169,6 +169,28 @@ def _in_target_coordinates(system: System, family: str):
     return {n: v.subs(sub) for n, v in parts.items()}, q, qd
 
 
+def first_order_parts(system: System, family: str) -> tuple[dict, list, list]:
+    """The epsilon^0 and epsilon^1 coefficients of the original's dimensionless M, C q',
+    G and B in the target's coordinates (``_in_target_coordinates``): {name: (limit,
+    first-order part)}, with the target's coordinate and rate symbols. The groups are
+    those of the growth family's ``substitution``; where a part has no O(epsilon) term
+    (the rotary pendulum's, whose difference starts at epsilon^2) its first-order part is
+    zero."""
+    parts, q, qd = _in_target_coordinates(system, family)
+
+    def coefficients(a):
+        series = sp.series(a, EPSILON, 0, 2).removeO()
+        return series.coeff(EPSILON, 0), series.coeff(EPSILON, 1)
+
+    out = {}
+    for name, matrix in parts.items():
+        pairs = [coefficients(a) for a in matrix]
+        shape = matrix.shape
+        out[name] = (sp.Matrix(*shape, [p[0] for p in pairs]),
+                     sp.Matrix(*shape, [p[1] for p in pairs]))
+    return out, q, qd
+
+
 def check_morph(system: System, family: str) -> dict[str, bool]:
     """lim (epsilon -> 0) of the dimensionless form equals the code's morphed form,
     and the morphed form equals the target's dimensionless form (with the

@@ -435,11 +435,13 @@ def _compute_points(system, todo, scheduler, workers: int, lock_fd: int, done) -
 
 
 # ---- the document -----------------------------------------------------------
-def large_enough(points: list[dict], tolerance: float) -> dict:
-    """The smallest sampled value that passes (open-loop error below ``tolerance``) with
-    every larger sampled value; ``bound`` as in the module docstring."""
-    passes = [p["open_loop_error"] is not None and p["open_loop_error"] < tolerance
-              for p in points]
+def large_enough(points: list[dict], tolerance: float, passes=None) -> dict:
+    """The smallest sampled value that passes (``passes``, one bool per point; default:
+    open-loop error below ``tolerance``) with every larger sampled value; ``bound`` as in
+    the module docstring."""
+    if passes is None:
+        passes = [p["open_loop_error"] is not None and p["open_loop_error"] < tolerance
+                  for p in points]
     i = len(points)
     while i > 0 and passes[i - 1]:
         i -= 1
