@@ -275,7 +275,7 @@ def _document(spec, base, values, tolerance, points) -> dict:
     si = target.dimensional()
     units = _input_units(base)
     name = spec.controller if isinstance(spec.controller, str) else (
-        getattr(spec.controller, "name", None) or "callable")
+        getattr(spec.controller, "name", None) or getattr(spec.controller, "__name__", "callable"))
     doc = {"system": base.name, "target": cls.target.name, "controller": name,
            "parameter": cls.growth_parameter,
            "parameter_unit": cls.Params.describe()[cls.growth_parameter]["unit"],
@@ -311,12 +311,12 @@ def _corrected(spec, base, values, tolerance, points, doc) -> dict:
         diagnoses.append({"value": float(v), **C.diagnose(law, target.q, target.qd, target.u)})
     failures = sorted({d["failure"] for d in diagnoses if d["failure"]})
     before, after = doc["large_enough"], out["large_enough"]
-    out.update(diagnosis=diagnoses, failure="; ".join(failures) or None,
-               remaining=max((d["remaining"] for d in diagnoses if d["remaining"] is not None),
-                             default=None),
-               remaining_reason=diagnoses[0]["remaining_reason"],
-               large_enough_ratio=(before["value"] / after["value"] if before and after
-                                   else None))
+    out.update({"diagnosis": diagnoses, "failure": "; ".join(failures) or None,
+                "remaining": max((d["remaining"] for d in diagnoses
+                                  if d["remaining"] is not None), default=None),
+                "remaining_reason": diagnoses[0]["remaining_reason"],
+                "large_enough_ratio": (before["value"] / after["value"] if before and after
+                                       else None)})
     return out
 
 
