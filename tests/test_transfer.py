@@ -209,3 +209,13 @@ def test_the_readme_documents_the_command():
     for pair in ("rotary_pendulum", "pendubot", "two_link", "ball_arc", "three_link",
                  "rotary_double_pendulum"):
         assert pair in section
+
+
+@pytest.mark.slow
+def test_a_transfer_on_a_local_cluster_is_the_transfer_without_one():
+    """``scheduler="local"``: the points run as Dask tasks, the numbers bit for bit."""
+    pytest.importorskip("distributed")
+    kw = dict(controller="lqr", values=[10.0, 100.0], horizon=5.0)
+    here = T.transfer("rotary_pendulum", **kw)
+    there = T.transfer("rotary_pendulum", scheduler="local", **kw)
+    assert json.dumps(there["points"]) == json.dumps(here["points"])

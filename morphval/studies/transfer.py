@@ -21,8 +21,9 @@ and MuJoCo applies ``Scaling.input_back`` of them. Per growth value a point repo
   (``verdict.settling_time``) times its gamma (null where it did not stabilize);
 * ``peak_input``: max |u| over the run per input of the original, in SI (N m, N).
 
-``fitted_order`` is ``morph.fit_order`` of the distances (null with ``order_reason``
-where fewer than three values have one or they span less than a decade); it is the
+``fitted_order`` is ``morph.fit_order`` of the distances of the values that stabilized
+(null with ``order_reason`` where fewer than three have one or they span less than a
+decade: the distance of a loop that failed, bounded or not, is no agreement); it is the
 morph's order (``expected_order``): the closed loops' vector fields differ by the
 morph's leading terms. ``large_enough`` is the smallest sampled value from which the
 law stabilizes and its distance stays below ``tolerance`` at every larger sampled value
@@ -179,10 +180,10 @@ def default_horizon(base, family: str, law) -> float:
 # ---- the study --------------------------------------------------------------------
 def _summary(points, tolerance: float) -> dict:
     """``fitted_order`` (and ``order_reason``), ``large_enough`` (and its reason) of points."""
-    good = [p for p in points if p["distance"]]
+    good = [p for p in points if p["stabilized"] and p["distance"]]
     fit = morph.fit_order([p["value"] for p in good], [p["distance"] for p in good])
     reason = fit.reason and (f"{fit.reason} (over the {len(good)} of {len(points)} values "
-                             f"with a distance)")
+                             f"stabilized, with a distance)")
     passes = [bool(p["stabilized"]) and p["distance"] is not None and p["distance"] < tolerance
               for p in points]
     found = large_enough(points, tolerance, passes)
