@@ -8,7 +8,6 @@ runs, and the cost stays a few seconds per document.
 import contextlib
 import io
 import json
-import re
 
 import numpy as np
 import pytest
@@ -205,7 +204,7 @@ def test_the_corrected_closed_loop_agrees_to_second_order():
 def test_the_readme_documents_the_command():
     text = (ROOT / "README.md").read_text()
     section = text[text.index("## Transfer"):]
-    assert re.search(r"`morphval transfer [a-z_]+", section)
+    assert "`morphval transfer ORIGINAL" in section and "--corrected" in section
     for pair in ("rotary_pendulum", "pendubot", "two_link", "ball_arc", "three_link",
                  "rotary_double_pendulum"):
         assert pair in section
