@@ -301,6 +301,30 @@ def cmd_derive(args) -> int:
     return EXIT_OK if summary.passed(doc) else EXIT_FAILED
 
 
+def _add_synthesize_parser(sub, common) -> None:
+    p = sub.add_parser("synthesize", parents=[common],
+                       help="the inverse morph: small mechanisms whose limit is TARGET")
+    p.add_argument("target", metavar="TARGET")
+    p.add_argument("--bodies", type=int, default=2, help="at most N bodies (1 to 3, default 2)")
+    p.add_argument("--workers", type=int, default=None, help="processes (default 2)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="also write synthesize_<TARGET>.json there (atomically)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_synthesize)
+
+
+def cmd_synthesize(args) -> int:
+    from .mechanism import synthesize
+
+    doc = synthesize.synthesize(args.target, bodies=args.bodies, workers=args.workers,
+                                out=args.out, progress=progress)
+    emit(doc, args.json, synthesize.text(doc))
+    if not doc["candidates"]:
+        print(f"morphval: no candidate: no mechanism of up to {doc['bodies']} bodies has "
+              f"{doc['target']} as its limit", file=sys.stderr)
+    return EXIT_OK if synthesize.passed(doc) else EXIT_FAILED
+
+
 def cmd_errata(args) -> int:
     from .checks.errata import ERRATA
 
@@ -834,6 +858,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="atlas", metavar="DIR")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_atlas)
+
+    _add_synthesize_parser(sub, common)
 
     p = sub.add_parser("bench", parents=[common], help="speed, as ratios measured in one run")
     add_system_file(p)

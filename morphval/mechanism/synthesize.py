@@ -480,30 +480,27 @@ def _has_cart(tmech) -> bool:
 
 # ---- 2. a candidate's configuration (its second deduplication) ----------------------
 def configuration(parts, star: dict) -> tuple:
-    """The direction each body points in at the equilibrium (the grown joint at q*, every
-    other at 0), in quarter turns from +X in the plane it swings in, the lesser of it and
-    its mirror image: two descriptions of one configuration have one key."""
+    """The configuration at the equilibrium (the grown joint at q*, every other at 0): the
+    description's key (``canonical``) with each hinge's zero replaced by the direction its
+    body then points in, in quarter turns from +X in the plane it swings in, the lesser
+    of it and its mirror image's. Two coordinate conventions of one configuration (link
+    1 from down at q1* = pi, or from up at 0) have one key."""
     import sympy as sp
 
-    from .description import DIRECTIONS
-
     mech = mechanism(parts)
-    angle = {0: sp.Integer(0)}
+    angle, turns = {0: sp.Integer(0)}, []
     for i, (p, j) in enumerate(zip(parts, mech.joints), 1):
         base = sp.Integer(0) if _parent_class(parts, p.parent) == "plane" else angle[p.parent]
-        if p.joint in ("hinge", "turntable"):
+        angle[i] = base
+        if p.joint == "hinge":
             q = sp.sympify(star.get(j.coordinate, 0))
-            zero = mech.expression(getattr(j, "zero", 0.0))
-            angle[i] = base + zero + (q if j.sense == "ccw" else -q)
-        else:
-            angle[i] = base
-    assert DIRECTIONS  # the zeros above are read through them
+            angle[i] = base + mech.expression(j.zero) + (q if j.sense == "ccw" else -q)
+        turns.append(int(round(float(angle[i] / (sp.pi / 2)))) % 4)
 
-    def quarter(a):
-        return int(round(float(a / (sp.pi / 2)))) % 4
-    turns = tuple(quarter(angle[i]) for i in range(1, len(parts) + 1))
-    mirrored = tuple((2 - t) % 4 for t in turns)
-    return canonical(parts), min(turns, mirrored)
+    def key(turn):
+        return canonical(tuple(dataclasses.replace(p, option=str(turn(t))) if p.joint == "hinge"
+                               else p for p, t in zip(parts, turns)))
+    return min(key(lambda t: t), key(lambda t: (2 - t) % 4))
 
 
 # ---- 5. MuJoCo --------------------------------------------------------------------------
@@ -535,7 +532,7 @@ def _verify(job) -> dict:
     fit = morph.fit_order([p["value"] for p in good], [p["open_loop_error"] for p in good])
     passed = morph.order_passed(fit.order, match["order"], study.ORDER_TOLERANCE)
     return {"crosscheck": check, "study_order": fit.order, "study_order_reason": fit.reason,
-            "study_values": list(values), "study_errors": [p["open_loop_error"] for p in points],
+            "study_values": [float(v) for v in values], "study_errors": [p["open_loop_error"] for p in points],
             "study_passed": passed, "verified": bool(check["passed"] and passed)}
 
 
@@ -574,8 +571,8 @@ def jobs(target: str, bodies: int) -> tuple[int, list]:
 def synthesize(target: str, *, bodies: int = DEFAULT_BODIES, workers: int | None = None,
                out: str | None = None, progress=None, restrict=None) -> dict:
     """The JSON document of ``morphval synthesize`` (module docstring). ``restrict``: a
-    function of a description (a tuple of ``Part``) that keeps it, for a smaller
-    enumeration (the tests'); ``out``: a folder that receives ``synthesize_<target>.json``
+    function of a description (a tuple of ``Part``) and its growing length that keeps
+    them, for a smaller enumeration (the tests'); ``out``: a folder that receives ``synthesize_<target>.json``
     (written atomically); ``progress``: called with one line per candidate."""
     import time
 
@@ -589,7 +586,7 @@ def synthesize(target: str, *, bodies: int = DEFAULT_BODIES, workers: int | None
     start = time.perf_counter()
     variant_count, todo = jobs(target, bodies)
     if restrict is not None:
-        todo = [j for j in todo if restrict(j[1])]
+        todo = [j for j in todo if restrict(j[1], j[2])]
     results = []
     with bars.bar(total=len(todo), desc=f"synthesize {target}", unit="mechanism") as bar:
         def derived(job, result):
@@ -613,6 +610,7 @@ def synthesize(target: str, *, bodies: int = DEFAULT_BODIES, workers: int | None
            "candidates": [_entry(c, checked[c["name"]]) for c in found],
            "derive_seconds": derive_s, "seconds": time.perf_counter() - start}
     if out is not None:
+        os.makedirs(out, exist_ok=True)
         store.write_json_atomic(os.path.join(out, f"synthesize_{target}.json"), doc)
     return doc
 
@@ -645,6 +643,7 @@ def _entry(c: dict, checked: dict) -> dict:
     mech = mechanism(c["parts"], m["actuated"], c["name"])
     return {"name": c["name"], "description": describe(mech),
             "words": words(c["parts"], m["actuated"]), "grows": c["grows"],
+            "parts": [dataclasses.asdict(p) for p in c["parts"]], "actuated": m["actuated"],
             "order": m["order"], "cart_mass": m["cart_mass"],
             "cart_mass_ratio": m["cart_mass_ratio"], "star": m["star"],
             "target_signs": m["signs"],
