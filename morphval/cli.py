@@ -305,8 +305,8 @@ def _add_synthesize_parser(sub, common) -> None:
     p = sub.add_parser("synthesize", parents=[common],
                        help="the inverse morph: small mechanisms whose limit is TARGET")
     p.add_argument("target", metavar="TARGET")
-    p.add_argument("--bodies", type=int, default=2, help="at most N bodies (1 to 3, default 2)")
-    p.add_argument("--workers", type=int, default=None, help="processes (default 2)")
+    p.add_argument("--bodies", default="2", metavar="N", help="at most N bodies (1 to 3, default 2)")
+    p.add_argument("--workers", default=None, metavar="N", help="processes (default 2)")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="also write synthesize_<TARGET>.json there (atomically)")
     p.add_argument("--json", action="store_true")
@@ -316,8 +316,14 @@ def _add_synthesize_parser(sub, common) -> None:
 def cmd_synthesize(args) -> int:
     from .mechanism import synthesize
 
-    doc = synthesize.synthesize(args.target, bodies=args.bodies, workers=args.workers,
-                                out=args.out, progress=progress)
+    def count(option, text):  # one line for a bad number, not argparse's usage
+        try:
+            return None if text is None else int(text)
+        except ValueError:
+            raise BadInput(f"{option} expects an integer, got {text!r}") from None
+    doc = synthesize.synthesize(args.target, bodies=count("--bodies", args.bodies),
+                                workers=count("--workers", args.workers), out=args.out,
+                                progress=progress)
     emit(doc, args.json, synthesize.text(doc))
     if not doc["candidates"]:
         print(f"morphval: no candidate: no mechanism of up to {doc['bodies']} bodies has "

@@ -145,3 +145,15 @@ def test_cart_pole_fa_finds_the_two_link_arm():
     arms = [c for c in doc["candidates"] if c["words"].startswith("1: rod on hinge")
             and "2: rod on hinge of 1" in c["words"]]
     assert arms and all(c["verified"] for c in arms)
+
+
+def test_an_interrupted_run_leaves_no_output(tmp_path, capsys, monkeypatch):
+    """A Ctrl-C before the end (here: as the candidates are gathered) is exit 130 and
+    writes nothing: the document is written whole at the end, atomically."""
+    def interrupted(target, results):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(S, "jobs", lambda target, bodies: (0, []))
+    monkeypatch.setattr(S, "_candidates", interrupted)
+    code, out, err = _run(["synthesize", "cart_pole", "--out", str(tmp_path / "o")], capsys)
+    assert code == 130 and "interrupted" in err
+    assert not (tmp_path / "o").exists() or not list((tmp_path / "o").iterdir())
