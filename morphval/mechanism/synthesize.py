@@ -244,16 +244,19 @@ def _joint(i: int, p: Part, parts):
                 range=(-1.5, 1.5))
 
 
-def mechanism(parts, actuated=None, name: str = "synthesized"):
+def mechanism(parts, actuated=None, name: str = "synthesized", gears=None):
     """The ``Mechanism`` of a variant, the joints ``actuated`` (indices; default every
-    admissible one: all but a roll) each driven by its own input u_i."""
+    admissible one: all but a roll) each driven by its own input u_i, of ``gears``
+    (+1 or -1 each, default +1: an input in its coordinate's sense or against it)."""
     from .description import Actuator, Mechanism
 
     joints = tuple(_joint(i, p, parts) for i, p in enumerate(parts, 1))
     admissible = [i for i, p in enumerate(parts, 1) if p.joint != "roll"]
     actuated = admissible if actuated is None else list(actuated)
+    gears = [1] * len(actuated) if gears is None else list(gears)
     return Mechanism(name, _parameters(parts), tuple(_body(i, p) for i, p in enumerate(parts, 1)),
-                     joints, tuple(Actuator(f"u{i}", f"q{i}") for i in actuated))
+                     joints, tuple(Actuator(f"u{i}", f"q{i}", gear=float(k))
+                                   for i, k in zip(actuated, gears)))
 
 
 def words(parts, actuated=()) -> str:
@@ -261,9 +264,8 @@ def words(parts, actuated=()) -> str:
     out = []
     for i, p in enumerate(parts, 1):
         where = "" if p.parent == 0 else f" of {p.parent}"
-        option = f" {p.option}" if p.option else ""
-        driven = ", driven" if i in actuated else ""
-        out.append(f"{i}: {p.kind} on {p.joint}{where} ({option.strip()}{driven})".replace(" ()", ""))
+        notes = ", ".join(n for n in (p.option, "driven" if i in actuated else "") if n)
+        out.append(f"{i}: {p.kind} on {p.joint}{where}" + (f" ({notes})" if notes else ""))
     return "; ".join(out)
 
 
@@ -384,8 +386,9 @@ def renamed(tmech, mech, renaming: dict):
         return sp.sstr(e) if e.free_symbols else float(e)
 
     def part(x):
-        return dataclasses.replace(x, **{f: value(getattr(x, f)) for f in _VALUE_FIELDS
-                                         if getattr(x, f, None) is not None})
+        fields = [f for f in _VALUE_FIELDS + ("radius", "surface", "track")
+                  if getattr(x, f, None) is not None and not (f == "track" and x.straight)]
+        return dataclasses.replace(x, **{f: value(getattr(x, f)) for f in fields})
     params = tuple(ours[renaming[p.name]] if p.name in renaming else p for p in tmech.parameters
                    if not (p.name in renaming and renaming[p.name] == 0))
     return Mechanism(f"{tmech.name}_as_{mech.name}", params, tuple(part(b) for b in tmech.bodies),
@@ -425,15 +428,18 @@ def _matches(job) -> dict:
     family = lim_mod.Family.hold(grows, FAMILY)
     shape = _target_shape(tmech, tL, tm)
     ref = (renamings[0][tL], renamings[0][tm], "g")
-    limits = tuple(lim_mod.mechanism_limits(mech, family, ref))
-    for cols in subsets:
-        keep = [admissible.index(c) for c in cols]
-        fitting = [i for i, L in enumerate(limits) if L.morphs and len(L.star) == 1
-                   and _shape(L.mass_matrix, L.coriolis, L.gravity, L.input_matrix[:, keep],
-                              L.q, L.qd) == shape]
-        if fitting:
-            out["matches"] += _verified(tmech, (tL, tm), mechanism(parts, cols), grows, family,
-                                        renamings, fitting, cols)
+    try:
+        limits = tuple(lim_mod.mechanism_limits(mech, family, ref))
+        for cols in subsets:
+            keep = [admissible.index(c) for c in cols]
+            fitting = [i for i, L in enumerate(limits) if L.morphs and len(L.star) == 1
+                       and _shape(L.mass_matrix, L.coriolis, L.gravity, L.input_matrix[:, keep],
+                                  L.q, L.qd) == shape]
+            if fitting:
+                out["matches"] += _verified(tmech, (tL, tm), mechanism(parts, cols), grows,
+                                            family, renamings, fitting, cols)
+    except InputError as exc:  # the morph cannot be derived here (said, and counted)
+        out["refused"] = str(exc)
     return out
 
 
@@ -441,7 +447,6 @@ def _verified(tmech, tref, mech, grows, family, renamings, fitting, cols) -> lis
     """For each equilibrium index of ``fitting``, the first renaming and signs at which
     ``verify.difference`` finds no difference between the limit and the renamed target."""
     from . import limit as lim_mod
-    from . import verify
 
     limits, found = {}, []
     for i in fitting:
@@ -451,13 +456,37 @@ def _verified(tmech, tref, mech, grows, family, renamings, fitting, cols) -> lis
                 limits[ref] = tuple(lim_mod.mechanism_limits(mech, family, (*ref, "g")))
             L = limits[ref][i]
             match = next((s for s in itertools.product((1, -1), repeat=len(L.q))
-                          if verify.difference(_classes(tmech, tref, mech, grows, renaming, s,
-                                                        L.star, L.order or 1, "probe")[0](),
-                                               FAMILY, L) is None), None)
+                          if _is_target(tmech, tref, mech, grows, renaming, s, L, cols)), None)
             if match is not None:
                 found.append(_match(tmech, L, renaming, tref, match, cols))
                 break
     return found
+
+
+def _gears(signs, cols) -> list:
+    """Each input in the sense of its coordinate in the target's: a coordinate whose sign
+    flips carries its input's with it (a torque on theta is one on -theta, reversed)."""
+    return [signs[c - 1] for c in cols]
+
+
+def _is_target(tmech, tref, mech, grows, renaming, signs, L, cols) -> bool:
+    """Whether ``L`` (the limit of ``mech``, every gear +1) is the renamed target in the
+    coordinates of ``signs``, each input geared as its coordinate (``_gears``)."""
+    import sympy as sp
+
+    from . import verify
+
+    gears = _gears(signs, cols)
+    geared = _geared(mech, gears)
+    L = dataclasses.replace(L, input_matrix=L.input_matrix * sp.diag(*gears))
+    C, _ = _classes(tmech, tref, geared, grows, renaming, signs, L.star, L.order or 1, "probe")
+    return verify.difference(C(), FAMILY, L) is None
+
+
+def _geared(mech, gears):
+    """``mech`` with its actuators' gears ``gears``."""
+    return dataclasses.replace(mech, actuators=tuple(
+        dataclasses.replace(a, gear=float(k)) for a, k in zip(mech.actuators, gears)))
 
 
 def _match(tmech, L, renaming, tref, signs, cols) -> dict:
@@ -466,7 +495,8 @@ def _match(tmech, L, renaming, tref, signs, cols) -> dict:
 
     cart = L.cart_masses[0].mass if L.cart_masses and _has_cart(tmech) else None
     m_ref = sp.Symbol(renaming[tref[1]], positive=True)
-    return {"actuated": list(cols), "renaming": renaming, "signs": list(signs),
+    return {"actuated": list(cols), "gears": _gears(signs, cols), "renaming": renaming,
+            "signs": list(signs),
             "star": {q: sp.sstr(s) for q, s in L.star.items()}, "order": L.order,
             "cart_mass": None if cart is None else sp.sstr(cart),
             "cart_mass_ratio": None if cart is None else sp.sstr(sp.simplify(cart / m_ref))}
@@ -511,17 +541,28 @@ def _candidate_name(target: str, k: int) -> str:
 def _verify(job) -> dict:
     """A candidate in MuJoCo (module docstring, step 5): the cross-check and the
     open-loop study's fitted order against the derived one."""
-    from ..checks import crosscheck, morph
-    from ..studies import study
     from ..systems import register
 
     target, name, parts, grows, match = job
     tmech, tL, tm = targets()[target]
-    mech = mechanism(parts, match["actuated"], name)
+    mech = mechanism(parts, match["actuated"], name, match["gears"])
     star = {q: _sympy(s) for q, s in match["star"].items()}
     C, _ = _classes(tmech, (tL, tm), mech, grows, match["renaming"], tuple(match["signs"]), star,
                     match["order"], name)
     register(C)
+    try:
+        return _mujoco(C, name, match["order"])
+    except InputError as exc:  # a model or a study that cannot be made: not verified, said
+        return {"crosscheck": {"passed": False, "reason": str(exc)}, "study_order": None,
+                "study_order_reason": str(exc), "study_values": [], "study_errors": [],
+                "study_passed": False, "verified": False}
+
+
+def _mujoco(C, name: str, order: int) -> dict:
+    """The cross-check and the open-loop study of the registered candidate ``C``."""
+    from ..checks import crosscheck, morph
+    from ..studies import study
+
     check = crosscheck.check_system(name, states=CROSSCHECK_STATES, n_random=1).asdict()
     base = C()
     values = tuple(morph.default_values(base))
@@ -530,7 +571,7 @@ def _verify(job) -> dict:
     points = [study.run_point(spec, v) for v in values]
     good = [p for p in points if p["open_loop_error"]]
     fit = morph.fit_order([p["value"] for p in good], [p["open_loop_error"] for p in good])
-    passed = morph.order_passed(fit.order, match["order"], study.ORDER_TOLERANCE)
+    passed = morph.order_passed(fit.order, order, study.ORDER_TOLERANCE)
     return {"crosscheck": check, "study_order": fit.order, "study_order_reason": fit.reason,
             "study_values": [float(v) for v in values], "study_errors": [p["open_loop_error"] for p in points],
             "study_passed": passed, "verified": bool(check["passed"] and passed)}
@@ -608,6 +649,8 @@ def synthesize(target: str, *, bodies: int = DEFAULT_BODIES, workers: int | None
            "distinct": len(todo) and len({canonical(j[1]) for j in todo}),
            "enumerated": enumerated, "workers": workers,
            "candidates": [_entry(c, checked[c["name"]]) for c in found],
+           "refused": [{"words": words(r["job"][1]), "grows": r["job"][2], "reason": r["refused"]}
+                       for r in results if "refused" in r],
            "derive_seconds": derive_s, "seconds": time.perf_counter() - start}
     if out is not None:
         os.makedirs(out, exist_ok=True)
@@ -640,13 +683,13 @@ def _entry(c: dict, checked: dict) -> dict:
     from .summary import describe
 
     m = c["match"]
-    mech = mechanism(c["parts"], m["actuated"], c["name"])
+    mech = mechanism(c["parts"], m["actuated"], c["name"], m["gears"])
     return {"name": c["name"], "description": describe(mech),
             "words": words(c["parts"], m["actuated"]), "grows": c["grows"],
             "parts": [dataclasses.asdict(p) for p in c["parts"]], "actuated": m["actuated"],
             "order": m["order"], "cart_mass": m["cart_mass"],
             "cart_mass_ratio": m["cart_mass_ratio"], "star": m["star"],
-            "target_signs": m["signs"],
+            "target_signs": m["signs"], "gears": m["gears"],
             "renaming": {k: (v if isinstance(v, str) else 0) for k, v in m["renaming"].items()},
             **checked}
 
@@ -662,6 +705,9 @@ def text(doc: dict) -> str:
              f"variants, {doc['distinct']} distinct up to mirror images and renamings, "
              f"{doc['enumerated']} mechanisms with their inputs and growing length derived "
              f"in {doc['seconds']:.0f} s on {doc['workers']} workers"]
+    if doc["refused"]:
+        lines.append(f"{len(doc['refused'])} whose morph cannot be derived (the reasons are in "
+                     "the JSON's refused)")
     if not doc["candidates"]:
         lines.append(f"no candidate: no enumerated mechanism's limit is {doc['target']} "
                      "up to coordinate signs and a cart mass")
