@@ -259,12 +259,15 @@ def mechanism(parts, actuated=None, name: str = "synthesized", gears=None):
                                    for i, k in zip(actuated, gears)))
 
 
-def words(parts, actuated=()) -> str:
-    """``rod on turntable (driven), rod on hinge (up)``: a variant in words."""
+def words(parts, actuated=(), gears=None) -> str:
+    """``1: rod on turntable (driven); 2: rod on hinge of 1 (up)``: a variant in words (an
+    input of gear -1 is ``driven reversed``)."""
+    reversed_ = {i for i, k in zip(actuated, gears or ()) if k < 0}
     out = []
     for i, p in enumerate(parts, 1):
         where = "" if p.parent == 0 else f" of {p.parent}"
-        notes = ", ".join(n for n in (p.option, "driven" if i in actuated else "") if n)
+        driven = ("driven reversed" if i in reversed_ else "driven") if i in actuated else ""
+        notes = ", ".join(n for n in (p.option, driven) if n)
         out.append(f"{i}: {p.kind} on {p.joint}{where}" + (f" ({notes})" if notes else ""))
     return "; ".join(out)
 
@@ -403,11 +406,20 @@ def _classes(tmech, tref, mech, grows, renaming, signs, star, order, name):
     target = renamed(tmech, mech, renaming)
     L, m = renaming[tref[0]], renaming[tref[1]]
     T = described(target, name=f"{name}_target", reference_length=L, reference_mass=m)
+    extra = {} if _has_cart(tmech) else {"target_params": _shared_params}
     C = described(mech, name=name, reference_length=L, reference_mass=m, grow=grows,
                   families=(growth(FAMILY, grows, f"{grows} grows, every other parameter held",
                                    order),),
-                  target=T, target_signs=signs, star=star)
+                  target=T, target_signs=signs, star=star, **extra)
     return C, T
+
+
+def _shared_params(self, family=None):
+    """A target without a cart (the ball and beam): the parameters it shares by name, and
+    no cart mass (``DescribedSystem.target_params`` adds the limit's ``m_c`` wherever the
+    lever leaves one, which such a target has no parameter for)."""
+    values = self.params.asdict()
+    return self.target.Params(**{n: values[n] for n in self.target.Params.names() if n in values})
 
 
 def _matches(job) -> dict:
@@ -435,20 +447,22 @@ def _matches(job) -> dict:
             fitting = [i for i, L in enumerate(limits) if L.morphs and len(L.star) == 1
                        and _shape(L.mass_matrix, L.coriolis, L.gravity, L.input_matrix[:, keep],
                                   L.q, L.qd) == shape]
-            if fitting:
+            if fitting:  # every joint driven: the limits derived above serve again
+                known = {ref[:2]: limits} if list(cols) == admissible else {}
                 out["matches"] += _verified(tmech, (tL, tm), mechanism(parts, cols), grows,
-                                            family, renamings, fitting, cols)
+                                            family, renamings, fitting, cols, known)
     except InputError as exc:  # the morph cannot be derived here (said, and counted)
         out["refused"] = str(exc)
     return out
 
 
-def _verified(tmech, tref, mech, grows, family, renamings, fitting, cols) -> list:
+def _verified(tmech, tref, mech, grows, family, renamings, fitting, cols, known) -> list:
     """For each equilibrium index of ``fitting``, the first renaming and signs at which
-    ``verify.difference`` finds no difference between the limit and the renamed target."""
+    ``verify.difference`` finds no difference between the limit and the renamed target
+    (``known``: the limits already derived, by reference length and mass)."""
     from . import limit as lim_mod
 
-    limits, found = {}, []
+    limits, found = dict(known), []
     for i in fitting:
         for renaming in renamings:
             ref = (renaming[tref[0]], renaming[tref[1]])
@@ -685,7 +699,7 @@ def _entry(c: dict, checked: dict) -> dict:
     m = c["match"]
     mech = mechanism(c["parts"], m["actuated"], c["name"], m["gears"])
     return {"name": c["name"], "description": describe(mech),
-            "words": words(c["parts"], m["actuated"]), "grows": c["grows"],
+            "words": words(c["parts"], m["actuated"], m["gears"]), "grows": c["grows"],
             "parts": [dataclasses.asdict(p) for p in c["parts"]], "actuated": m["actuated"],
             "order": m["order"], "cart_mass": m["cart_mass"],
             "cart_mass_ratio": m["cart_mass_ratio"], "star": m["star"],
