@@ -1,9 +1,9 @@
 """``morphval synthesize``: the inverse morph (``mechanism.synthesize``).
 
-The default run derives a restricted enumeration (three descriptions, each with its
-first link growing: the rotary pendulum, the pendubot and the rotary pendulum with its
-pole hanging) and checks the found candidates in MuJoCo; the whole enumerations of the
-targets are marked slow (minutes each).
+The default run derives a restricted enumeration (two descriptions, each with its first
+link growing: the rotary pendulum and the pendubot, each at every equilibrium and with
+every set of driven joints) and checks one candidate in MuJoCo; the whole enumerations of
+the targets, every candidate checked, are marked slow (2 to 3 minutes each).
 """
 import json
 
@@ -69,10 +69,10 @@ def test_one_configuration_in_two_coordinates_is_one_candidate():
 
 @pytest.fixture(scope="module")
 def restricted():
-    """The restricted enumeration for the cart-pole, derived and checked in MuJoCo."""
-    keep = {S.canonical(p) for p in (ROTARY, PENDUBOT, HANGING)}
-    return S.synthesize("cart_pole", restrict=lambda parts, grows: S.canonical(parts) in keep
-                        and grows == "L1")
+    """The restricted enumeration for the cart-pole, derived (its MuJoCo checks apart)."""
+    keep = {S.canonical(p) for p in (ROTARY, PENDUBOT)}
+    return S.synthesize("cart_pole", mujoco=False,
+                        restrict=lambda parts, grows: S.canonical(parts) in keep and grows == "L1")
 
 
 def _found(doc, parts):
@@ -81,27 +81,39 @@ def _found(doc, parts):
     return [c for c in doc["candidates"] if S.canonical(tuple(P(**p) for p in c["parts"])) == key]
 
 
-def test_rotary_pendulum_and_pendubot_are_found_and_verified(restricted):
-    assert restricted["enumerated"] == 3 * 3  # three descriptions, three actuator subsets each
+def test_rotary_pendulum_and_pendubot_are_found(restricted):
+    """Their limits verified against the cart-pole's description (``verify``), with the
+    thesis's orders (sections 4.3, 5.1.4) and carts (the arm's and link 1's tip masses)."""
+    assert restricted["enumerated"] == 2 * 3  # two descriptions, three actuator subsets each
     rotary, pendubot = _found(restricted, ROTARY), _found(restricted, PENDUBOT)
     assert len(rotary) == 1 and len(pendubot) == 1, [c["words"] for c in restricted["candidates"]]
-    # the thesis's orders (sections 4.3, 5.1.4) and carts: the arm's and link 1's tip masses
     assert (rotary[0]["order"], pendubot[0]["order"]) == (2, 1)
     assert rotary[0]["cart_mass_ratio"] == pendubot[0]["cart_mass_ratio"] == "m1/m2"
     assert pendubot[0]["star"] == {"q1": "pi"}  # the lever against gravity
     for c in rotary + pendubot:
-        assert c["description"]["actuators"] == [{"type": "Actuator", "name": "u1", "joint": "q1",
-                                                  "gear": 1.0}]
-        assert c["verified"] and c["crosscheck"]["passed"]
-        assert abs(c["study_order"] - c["order"]) <= 0.15
+        assert [(a["joint"], a["gear"]) for a in c["description"]["actuators"]] == [("q1", 1.0)]
+        assert c["renaming"] == {"m_p": "m2", "l": "L2"}
 
 
 def test_a_limit_that_differs_is_not_listed(restricted):
-    """The hanging pole's limit is a crane (G[theta] of the other sign), and the pendubot's
-    at its hanging lever (q1* = 0) is one too: neither is listed."""
-    assert not _found(restricted, HANGING)
+    """The pendubot's limit at its hanging lever (q1* = 0, link 2 along link 1, so hanging
+    too) is a gantry crane (G[theta] of the other sign): derived, and not listed; nor are
+    the limits with another set of driven joints (the acrobot's: B differs)."""
     assert all(c["star"] != {"q1": "0"} for c in _found(restricted, PENDUBOT))
     assert len(restricted["candidates"]) == 2
+    assert all(c["actuated"] == [1] for c in restricted["candidates"])
+
+
+def test_a_candidate_is_verified_in_mujoco(restricted):
+    """The pendubot's candidate: MuJoCo's M, bias and B agree, and its open-loop study's
+    fitted order is the derived one within the studies' 0.15."""
+    (c,) = _found(restricted, PENDUBOT)
+    match = {k: c[k] for k in ("actuated", "gears", "star", "order")}
+    match.update(signs=c["target_signs"], renaming=c["renaming"])
+    checked = S._verify(("cart_pole", "synth_test_pendubot", PENDUBOT, c["grows"], match))
+    assert checked["verified"] and checked["crosscheck"]["passed"]
+    assert isinstance(checked["study_order"], float)
+    assert abs(checked["study_order"] - c["order"]) <= 0.15
 
 
 def test_candidates_are_typed_as_the_contract_says(restricted):
@@ -112,8 +124,7 @@ def test_candidates_are_typed_as_the_contract_says(restricted):
         assert isinstance(c["description"], dict) and c["description"]["joints"]
         assert isinstance(c["grows"], str) and isinstance(c["order"], int)
         assert isinstance(c["cart_mass_ratio"], str)
-        assert isinstance(c["verified"], bool) and isinstance(c["crosscheck"]["passed"], bool)
-        assert isinstance(c["study_order"], float)
+        assert {"verified", "crosscheck", "study_order"} <= set(c)  # null: not checked here
     assert all(c["name"] in S.text(restricted) for c in doc["candidates"])
 
 
@@ -128,8 +139,12 @@ def test_no_candidate_is_exit_1_with_a_reason(capsys, monkeypatch):
 def test_cart_pole_whole_enumeration(tmp_path):
     doc = S.synthesize("cart_pole", out=str(tmp_path))
     assert json.loads((tmp_path / "synthesize_cart_pole.json").read_text())["candidates"]
+    # the rotary pendulum's pole from down: a crane, not listed
     assert _found(doc, ROTARY) and _found(doc, PENDUBOT) and not _found(doc, HANGING)
     assert S.passed(doc)
+    for c in doc["candidates"]:  # the contract's types, on checked candidates
+        assert isinstance(c["verified"], bool) and isinstance(c["crosscheck"]["passed"], bool)
+        assert isinstance(c["study_order"], float)
 
 
 @pytest.mark.slow

@@ -624,10 +624,12 @@ def jobs(target: str, bodies: int) -> tuple[int, list]:
 
 
 def synthesize(target: str, *, bodies: int = DEFAULT_BODIES, workers: int | None = None,
-               out: str | None = None, progress=None, restrict=None) -> dict:
+               out: str | None = None, progress=None, restrict=None, mujoco: bool = True) -> dict:
     """The JSON document of ``morphval synthesize`` (module docstring). ``restrict``: a
     function of a description (a tuple of ``Part``) and its growing length that keeps
-    them, for a smaller enumeration (the tests'); ``out``: a folder that receives ``synthesize_<target>.json``
+    them, for a smaller enumeration, and ``mujoco=False`` lists the candidates without
+    their MuJoCo checks (``verified``, ``crosscheck``, ``study_order`` null): the tests'
+    quick runs; ``out``: a folder that receives ``synthesize_<target>.json``
     (written atomically); ``progress``: called with one line per candidate."""
     import time
 
@@ -658,11 +660,12 @@ def synthesize(target: str, *, bodies: int = DEFAULT_BODIES, workers: int | None
             if progress:
                 progress(f"  {job[1]}: {'verified' if result['verified'] else 'NOT verified'}")
         pool.map_jobs(_verify, [(target, c["name"], c["parts"], c["grows"], c["match"])
-                                for c in found], workers, verified)
+                                for c in found] if mujoco else [], workers, verified)
+    unchecked = {"crosscheck": None, "study_order": None, "verified": None}
     doc = {"target": target, "bodies": bodies, "variants": variant_count,
            "distinct": len(todo) and len({canonical(j[1]) for j in todo}),
            "enumerated": enumerated, "workers": workers,
-           "candidates": [_entry(c, checked[c["name"]]) for c in found],
+           "candidates": [_entry(c, checked.get(c["name"], unchecked)) for c in found],
            "refused": [{"words": words(r["job"][1]), "grows": r["job"][2], "reason": r["refused"]}
                        for r in results if "refused" in r],
            "derive_seconds": derive_s, "seconds": time.perf_counter() - start}
@@ -731,10 +734,11 @@ def text(doc: dict) -> str:
     for c in doc["candidates"]:
         star = ", ".join(f"{q}={s}" for q, s in c["star"].items())
         study_order = "-" if c["study_order"] is None else f"{c['study_order']:.3f}"
+        check = "-" if c["crosscheck"] is None else "pass" if c["crosscheck"]["passed"] else "FAIL"
+        verified = {None: "-", True: "yes", False: "NO"}[c["verified"]]
         lines.append(f"{c['name']:<22}{c['grows']:<7}{star:<10}{c['order']!s:>6}"
-                     f"{c['cart_mass_ratio'] or '-':>12}"
-                     f"{'pass' if c['crosscheck']['passed'] else 'FAIL':>12}{study_order:>13}"
-                     f"  {'yes' if c['verified'] else 'NO':<8}  {c['words']}")
+                     f"{c['cart_mass_ratio'] or '-':>12}{check:>12}{study_order:>13}"
+                     f"  {verified:<8}  {c['words']}")
     return "\n".join(lines)
 
 
