@@ -59,13 +59,14 @@ from dataclasses import dataclass
 
 from ..errors import InputError, choice, integer
 
-#: the most bodies an enumeration takes (3 bodies is ~15 minutes on 2 cores)
+#: the most bodies an enumeration takes (3 bodies: 219 derivations for the cart-pole, nine
+#: times the 2 bodies' 25)
 MAX_BODIES = 3
 DEFAULT_BODIES = 2
 #: the random states per parameter set of a candidate's cross-check (two sets: the
 #: defaults and one random): enough to see a wrong term, cheap for many candidates
 CROSSCHECK_STATES = 20
-#: the targets with a description, and the registered systems' names they restate
+#: the kinds of body (``Part.kind``)
 _KINDS = ("rod", "mass", "disk", "ball")
 #: the family every candidate grows under: P grows, every other parameter held
 FAMILY = "fixed"
