@@ -29,7 +29,8 @@ def _run(argv, capsys):
     return code, captured.out, captured.err
 
 
-@pytest.mark.parametrize("argv", [["synthesize", "pendulum"], ["synthesize", "cart_pole", "--bodies", "0"],
+@pytest.mark.parametrize("argv", [["synthesize", "pendulum"],
+                                  ["synthesize", "cart_pole", "--bodies", "0"],
                                   ["synthesize", "cart_pole", "--bodies", "4"],
                                   ["synthesize", "cart_pole", "--workers", "0"],
                                   ["synthesize", "cart_pole", "--bodies", "two"],
@@ -48,8 +49,9 @@ def test_mirror_images_and_renamings_are_one_mechanism():
     assert S.canonical(_mirror(ROTARY)) == S.canonical(ROTARY)
     assert S.canonical(HANGING) != S.canonical(ROTARY)  # another coordinate: not merged
     # a branch: the two children of body 1 listed in either order are one tree
-    a = (P("rod", "hinge", 0, "down"), P("rod", "hinge", 1, "along"), P("mass", "slide", 1, "along"))
-    b = (P("rod", "hinge", 0, "down"), P("mass", "slide", 1, "along"), P("rod", "hinge", 1, "along"))
+    arm, rod, mass = (P("rod", "hinge", 0, "down"), P("rod", "hinge", 1, "along"),
+                      P("mass", "slide", 1, "along"))
+    a, b = (arm, rod, mass), (arm, mass, rod)
     assert S.canonical(a) == S.canonical(b)
     count, kept = S.distinct(2)
     keys = [S.canonical(parts) for parts in kept]
@@ -64,7 +66,8 @@ def test_one_configuration_in_two_coordinates_is_one_candidate():
     up_zero = (P("rod", "hinge", 0, "up"), P("rod", "hinge", 1, "along"))
     assert S.configuration(PENDUBOT, {"q1": "pi"}) == S.configuration(up_zero, {"q1": "0"})
     assert S.configuration(PENDUBOT, {"q1": "pi"}) != S.configuration(PENDUBOT, {"q1": "0"})
-    assert S.configuration(_mirror(PENDUBOT), {"q1": "pi"}) == S.configuration(PENDUBOT, {"q1": "pi"})
+    mirrored = S.configuration(_mirror(PENDUBOT), {"q1": "pi"})
+    assert mirrored == S.configuration(PENDUBOT, {"q1": "pi"})
 
 
 @pytest.fixture(scope="module")

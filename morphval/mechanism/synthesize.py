@@ -125,7 +125,8 @@ def _choices(parts, parent: int, rolling: bool):
         out.append(("ball", "roll", TRACKS))
     for kind, joint, options in out:
         for option in options:
-            if joint == "slide" and cls == "mass" and _ACROSS[option] == _ACROSS[parts[parent - 1].option]:
+            if (joint == "slide" and cls == "mass"
+                    and _ACROSS[option] == _ACROSS[parts[parent - 1].option]):
                 continue  # two parallel slides: one motion, M singular
             if joint == "turntable" and any(p.joint == "turntable" for p in parts):
                 continue
@@ -191,7 +192,8 @@ def _parameters(parts):
                     Parameter(f"I{i}", "kg m^2", 0.4 * m * _BALL_RADIUS ** 2,
                               doc=f"centroidal inertia of ball {i}")]
             if p.option in ("arc_top", "bowl"):
-                out.append(Parameter(f"R{i}", "m", _TRACK_RADIUS, doc=f"radius of ball {i}'s track"))
+                out.append(Parameter(f"R{i}", "m", _TRACK_RADIUS,
+                                     doc=f"radius of ball {i}'s track"))
             continue
         out.append(Parameter(f"m{i}", "kg", _MASS[k], doc=f"mass of body {i}"))
         if p.kind == "rod":
@@ -588,7 +590,8 @@ def _mujoco(C, name: str, order: int) -> dict:
     fit = morph.fit_order([p["value"] for p in good], [p["open_loop_error"] for p in good])
     passed = morph.order_passed(fit.order, order, study.ORDER_TOLERANCE)
     return {"crosscheck": check, "study_order": fit.order, "study_order_reason": fit.reason,
-            "study_values": [float(v) for v in values], "study_errors": [p["open_loop_error"] for p in points],
+            "study_values": [float(v) for v in values],
+            "study_errors": [p["open_loop_error"] for p in points],
             "study_passed": passed, "verified": bool(check["passed"] and passed)}
 
 
