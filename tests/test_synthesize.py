@@ -11,6 +11,7 @@ import pytest
 
 from morphval.cli import main
 from morphval.mechanism import synthesize as S
+from morphval.systems import SYSTEMS
 
 P = S.Part
 #: the thesis's rotary pendulum (section 4.2): a rod on a turntable, a rod hinged in the
@@ -115,6 +116,9 @@ def test_a_candidate_is_verified_in_mujoco(restricted):
     match.update(signs=c["target_signs"], renaming=c["renaming"])
     checked = S._verify(("cart_pole", "synth_test_pendubot", PENDUBOT, c["grows"], match))
     assert checked["verified"] and checked["crosscheck"]["passed"]
+    # the candidate joined the registry for its checks only
+    assert "synth_test_pendubot_target" not in S.targets()
+    assert not {"synth_test_pendubot", "synth_test_pendubot_target"} & set(dict.keys(SYSTEMS))
     assert isinstance(checked["study_order"], float)
     assert abs(checked["study_order"] - c["order"]) <= 0.15
 

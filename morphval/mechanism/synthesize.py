@@ -557,8 +557,10 @@ def _candidate_name(target: str, k: int) -> str:
 
 def _verify(job) -> dict:
     """A candidate in MuJoCo (module docstring, step 5): the cross-check and the
-    open-loop study's fitted order against the derived one."""
-    from ..systems import register
+    open-loop study's fitted order against the derived one. The candidate and its target
+    join the registry (the checks look systems up by name) for the checks only, so that
+    nothing after them (a cross-check of every system in this process) meets them."""
+    from ..systems import SYSTEMS, register
 
     target, name, parts, grows, match = job
     tmech, tL, tm = targets()[target]
@@ -573,6 +575,9 @@ def _verify(job) -> dict:
         return {"crosscheck": {"passed": False, "reason": str(exc)}, "study_order": None,
                 "study_order_reason": str(exc), "study_values": [], "study_errors": [],
                 "study_passed": False, "verified": False}
+    finally:
+        for cls in (C, C.target):
+            dict.pop(SYSTEMS, cls.name, None)
 
 
 def _mujoco(C, name: str, order: int) -> dict:
