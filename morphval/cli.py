@@ -481,6 +481,44 @@ def cmd_lqr(args) -> int:
     return EXIT_OK
 
 
+def _add_learn_parser(sub, common) -> None:
+    p = sub.add_parser("learn", parents=[common],
+                       help="a policy learned on a target's balance task, carried to its "
+                            "originals as they grow: dimensionless, naive (SI) and the LQR")
+    p.add_argument("target", metavar="TARGET")
+    p.add_argument("--timesteps", type=int, default=None, metavar="N",
+                   help="PPO's environment steps (default 60000)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--episodes", type=int, default=None, metavar="N",
+                   help="balance episodes per law and size (default 5)")
+    p.add_argument("--values", metavar="V,V,...", help="growth values [m] (default: 3 decades)")
+    p.add_argument("--out", default="learn", metavar="DIR",
+                   help="the policies' cache and learn_<target>.json, .txt, .png")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_learn)
+
+
+def _cmd_learn(args) -> int:
+    from . import learned
+
+    E.output_dir("--out", args.out)
+    doc = learned.learn(args.target, out=args.out, seed=args.seed,
+                        timesteps=learned.TIMESTEPS if args.timesteps is None else args.timesteps,
+                        episodes=learned.EPISODES if args.episodes is None else args.episodes,
+                        values=parse_values(args.values))
+    stem = os.path.join(args.out, f"learn_{doc['target']}")
+    text = learned.table(doc)
+    with open(stem + ".json", "w", encoding="utf-8") as f:
+        json.dump(E.jsonable(doc), f, indent=1, allow_nan=False)
+    with open(stem + ".txt", "w", encoding="utf-8") as f:
+        f.write(text + "\n")
+    learned.plot(doc, stem + ".png")
+    emit(doc, args.json, text + f"\nwritten to {stem}.json, .txt and .png")
+    learnt = all(r["on_target"]["dimensionless"]["stabilized_fraction"] == 1
+                 for r in doc["originals"])
+    return EXIT_OK if learnt else EXIT_FAILED
+
+
 def cmd_basin(args) -> int:
     """``basin``: exit 0 when the basins ran and were written, whatever they show (a law
     that stabilizes nothing is a result, not a failure), 1 when no state of any basin
@@ -775,6 +813,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write DIR/lqr_<system>_<family>.json and .png")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_lqr)
+    _add_learn_parser(sub, common)
 
     p = sub.add_parser("basin", parents=[common],
                        help="basins of attraction of the law as R or L1 grows, beside the target's")
