@@ -9,9 +9,10 @@ the target's policy in the target's dimensionless numbers (``envs``) should hold
 original better the larger it is, while the same weights fed raw SI numbers should not.
 
 * **training**: stable-baselines3's PPO (Schulman et al. 2017, arXiv 1707.06347; the
-  library's defaults but the ones named below) on ``envs.load(target, "balance")``,
+  library's defaults but those of ``Settings``) on ``envs.load(target, "balance")``,
   seeded, on the CPU with one torch thread, the dimensionless action clipped to
-  +-ACTION_LIMIT. The deterministic policy (the Gaussian's mean) is then a small tanh
+  +-ACTION_LIMIT, the observation scaled by OBS_SCALE, training episodes of
+  TRAIN_EPISODE ended early once the pendulum has fallen (FALL_ANGLE). The deterministic policy (the Gaussian's mean) is then a small tanh
   MLP, copied out of torch into numpy: ``Policy`` is a plain callable, obs -> action,
   that needs no torch to run. Its weights are cached under the output folder, keyed by
   the training settings (``cache_path``); a second run reuses them, and a file that
@@ -60,16 +61,30 @@ from .studies import verdict as V
 from .systems import SYSTEMS, System, get
 
 #: the policy's action bound in u_N (a force of the bob's weight is 1): the LQR's peak
-#: on the balance starts is 0.43 at most over every size (measured), so 3 leaves room
-ACTION_LIMIT = 3.0
+#: on the balance starts is 0.43 (measured), so 1 leaves room
+ACTION_LIMIT = 1.0
+#: PPO's rollout and minibatch (fewer where the training is shorter than a rollout)
+N_STEPS, BATCH_SIZE = 2048, 256
 #: seeded balance episodes per law and size
 EPISODES = 5
-#: PPO's environment steps: reaches a return of ~990 of 1000 on the cart-pole in
-#: about a minute of one core (measured, README "A learned policy across scale")
-TIMESTEPS = 60_000
+#: PPO's environment steps: the deterministic policy's return on the cart-pole was 504
+#: after 24,576 steps, 960 after 32,768 and 992 after 40,960 and 49,152 (seed 0, one
+#: 1000-step episode; 73 s of one core for 49,152)
+TIMESTEPS = 50_000
 #: the training episodes, t/gamma: 10 (200 actions) gives five times the starts of
 #: the evaluation's 50 for the same steps
 TRAIN_EPISODE = 10.0
+#: the network sees OBS_SCALE times the observation: balance keeps the state within ~0.1
+#: of the goal, where unscaled inputs would need weights of ~100 for the LQR's gains
+OBS_SCALE = 10.0
+#: PPO's initial exploration, log of the action's standard deviation: 0.22 in u_N, half
+#: the LQR's peak (the library's 0, std 1, topples the pole from the start)
+LOG_STD_INIT = -1.5
+#: a training episode ends when an angle leaves +-FALL_ANGLE rad (gymnasium's
+#: InvertedPendulum ends at 0.2): the environment's reward keeps paying ~0.5 a step for a
+#: swinging pendulum, and the lost remainder is what teaches PPO not to let it fall; the
+#: evaluation runs the environment as it is, never ended early
+FALL_ANGLE = 0.5
 CACHE_VERSION = 1
 
 
@@ -83,11 +98,15 @@ class Settings:
     timesteps: int = TIMESTEPS
     seed: int = 0
     hidden: tuple = (64, 64)
-    n_steps: int = 1024
-    batch_size: int = 64
-    learning_rate: float = 3e-4
-    gamma: float = 0.98
+    n_steps: int = N_STEPS
+    batch_size: int = BATCH_SIZE
+    learning_rate: float = 1e-3
+    gamma: float = 0.99
     action_limit: float = ACTION_LIMIT
+    obs_scale: float = OBS_SCALE
+    fall_angle: float = FALL_ANGLE
+    log_std_init: float = LOG_STD_INIT
+    n_epochs: int = 10
     train_episode: float = TRAIN_EPISODE
     algorithm: str = "PPO"
     version: int = CACHE_VERSION
@@ -102,19 +121,21 @@ class Policy:
     """The deterministic learned law on the target's dm_env: ``policy(observation)`` ->
     u_N (the target's dimensionless inputs, shape (m,)), for an observation of
     ``envs.load`` (its OrderedDict, ``position`` then ``velocity``) or that flattened to
-    one array [position, velocity]. A tanh MLP: h = tanh(W h + b) per hidden layer, then
-    a linear layer, clipped to +-``limit``; numpy only."""
+    one array [position, velocity]. A tanh MLP of h = ``settings.obs_scale`` times the
+    observation: h = tanh(W h + b) per hidden layer, then a linear layer, clipped to
+    +-``limit``; numpy only."""
 
     def __init__(self, weights, biases, limit: float, settings: Settings):
         self.weights = [np.asarray(w, float) for w in weights]
         self.biases = [np.asarray(b, float) for b in biases]
         self.limit = float(limit)
         self.settings = settings
+        self.scale = float(settings.obs_scale)
 
     def __call__(self, observation) -> np.ndarray:
         if isinstance(observation, dict):
             observation = np.concatenate([observation["position"], observation["velocity"]])
-        h = np.asarray(observation, float)
+        h = self.scale * np.asarray(observation, float)
         for W, b in zip(self.weights[:-1], self.biases[:-1]):
             h = np.tanh(W @ h + b)
         return np.clip(self.weights[-1] @ h + self.biases[-1], -self.limit, self.limit)
@@ -165,19 +186,22 @@ def policy(target="cart_pole", *, out: str = "learn", timesteps: int = TIMESTEPS
     """The learned balance policy of ``target`` (a System, or the name of one at its
     defaults; e.g. ``get("pendubot").target_system()``): read from ``out``'s cache, or trained
     (and cached) where the cache has none or an unreadable one. Returns it with what
-    happened: ``{"path", "cached", "seconds"}`` (the training's wall time; 0 cached)."""
+    happened: ``{"path", "cached", "seconds", "cpu_seconds"}`` (the training's wall and
+    process CPU time; 0 when cached)."""
     settings = _settings(target, timesteps, seed)
     path = cache_path(out, settings)
     if os.path.exists(path):
         try:
-            return load(path, settings), {"path": path, "cached": True, "seconds": 0.0}
+            return load(path, settings), {"path": path, "cached": True, "seconds": 0.0,
+                                          "cpu_seconds": 0.0}
         except ValueError as exc:
             P.note(f"  {exc}: training again")
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     trained = train(settings)
     os.makedirs(out, exist_ok=True)
     trained.save(path)
-    return trained, {"path": path, "cached": False, "seconds": time.perf_counter() - start}
+    return trained, {"path": path, "cached": False, "seconds": time.perf_counter() - start,
+                     "cpu_seconds": time.process_time() - cpu}
 
 
 def _settings(target, timesteps, seed) -> Settings:
@@ -185,8 +209,11 @@ def _settings(target, timesteps, seed) -> Settings:
         target = get(choice("target", target, targets()))
     timesteps = integer("timesteps", timesteps, lo=64)
     seed = integer("seed", seed, lo=0)
-    return Settings(target=target.name, params=tuple((k, float(v)) for k, v in asdict(target.params).items()),
-                    timesteps=timesteps, seed=seed)
+    n_steps = min(N_STEPS, timesteps)
+    return Settings(target=target.name,
+                    params=tuple((k, float(v)) for k, v in asdict(target.params).items()),
+                    timesteps=timesteps, seed=seed, n_steps=n_steps,
+                    batch_size=min(BATCH_SIZE, n_steps))
 
 
 def _target(settings: Settings) -> System:
@@ -223,9 +250,12 @@ def _require_rl():
     return stable_baselines3, torch
 
 
-def gym_env(env: control.Environment, limit: float):
+def gym_env(env: control.Environment, limit: float, scale: float = 1.0,
+            fall: float = np.inf):
     """``env`` as a gymnasium.Env (what stable-baselines3 trains on): flat observations
-    [position, velocity], a Box action of +-``limit``; reset(seed) reseeds its starts."""
+    [position, velocity] times ``scale``, a Box action of +-``limit``, the episode
+    ended (terminated) once an angle leaves +-``fall``; reset(seed) reseeds its starts."""
+    angles = np.array([c != "rho" for c in env.task.coordinates])
     import gymnasium
 
     class Adapter(gymnasium.Env):
@@ -239,14 +269,16 @@ def gym_env(env: control.Environment, limit: float):
             super().reset(seed=seed)
             if seed is not None:
                 env.task.random.seed(seed)
-            return _flat(env.reset().observation), {}
+            return scale * _flat(env.reset().observation), {}
 
         def step(self, action):
             try:
                 step = env.step(np.asarray(action, float))
             except control.PhysicsError:
                 return np.zeros(self.observation_space.shape, np.float32), 0.0, True, False, {}
-            return _flat(step.observation), float(step.reward), False, step.last(), {}
+            fallen = bool(np.any(np.abs(step.observation["position"][angles]) > fall))
+            return (scale * _flat(step.observation), float(step.reward), fallen,
+                    step.last(), {})
 
     return Adapter()
 
@@ -265,11 +297,13 @@ def train(settings: Settings) -> Policy:
     target = _target(settings)
     kwargs = {"time_limit": settings.train_episode * target.scaling().gamma}
     env = gym_env(envs.load(target, environment_kwargs=kwargs, random=settings.seed),
-                  settings.action_limit)
+                  settings.action_limit, settings.obs_scale, settings.fall_angle)
     model = sb3.PPO("MlpPolicy", env, seed=settings.seed, device="cpu",
                     n_steps=settings.n_steps, batch_size=settings.batch_size,
-                    learning_rate=settings.learning_rate, gamma=settings.gamma,
-                    policy_kwargs={"net_arch": list(settings.hidden)}, verbose=0)
+                    n_epochs=settings.n_epochs, learning_rate=settings.learning_rate,
+                    gamma=settings.gamma, verbose=0,
+                    policy_kwargs={"net_arch": list(settings.hidden),
+                                   "log_std_init": settings.log_std_init})
 
     class Bar(BaseCallback):
         def _on_training_start(self):
@@ -431,7 +465,8 @@ def table(doc: dict) -> str:
     for row in doc["originals"]:
         training = row["training"]
         how = ("read from the cache" if training["cached"]
-               else f"trained in {training['seconds']:.0f} s")
+               else f"trained in {training['seconds']:.0f} s "
+                    f"({training['cpu_seconds']:.0f} s of CPU)")
         head = f"{row['parameter']} [m]"
         lines += ["", f"{row['system']} ({row['family']}), policy {how}: {training['path']}",
                   f"{head:>12}" + "".join(f"{w:>22}" for w in WAYS),

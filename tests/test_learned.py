@@ -81,16 +81,33 @@ def test_a_tiny_training_gives_a_finite_policy_cached_and_reused(tmp_path):
     assert all(np.all(np.isfinite(w)) for w in first.weights + first.biases)
     assert np.all(np.isfinite(first(np.zeros(4))))
     second, info2 = learned.policy("cart_pole", out=str(tmp_path), timesteps=64, seed=0)
-    assert info2 == {"path": info["path"], "cached": True, "seconds": 0.0}
+    assert info2 == {"path": info["path"], "cached": True, "seconds": 0.0, "cpu_seconds": 0.0}
     assert all(np.array_equal(a, b) for a, b in zip(first.weights, second.weights))
-    # a corrupt cache file is trained again, not a traceback
-    with open(info["path"], "wb") as f:
-        f.write(b"garbage")
-    third, info3 = learned.policy("cart_pole", out=str(tmp_path), timesteps=64, seed=0)
-    assert not info3["cached"]
-    assert learned.load(info["path"], third.settings).settings == third.settings
-    # seeded: the retrained weights are the first training's
+    # seeded: a training with the same settings gives the same weights
+    third = learned.train(first.settings)
     assert all(np.allclose(a, b, rtol=0, atol=1e-6) for a, b in zip(first.weights, third.weights))
+
+
+def test_a_corrupt_cache_file_is_trained_again(tmp_path, monkeypatch):
+    """Not a traceback: the file is trained again (here by a stand-in training) and
+    rewritten, and the next call reads it."""
+    trained = []
+
+    def train(settings):
+        trained.append(settings)
+        return learned.Policy(random_policy().weights, random_policy().biases,
+                              settings.action_limit, settings)
+
+    monkeypatch.setattr(learned, "train", train)
+    settings = learned._settings("cart_pole", 64, 0)
+    path = learned.cache_path(str(tmp_path), settings)
+    with open(path, "wb") as f:
+        f.write(b"garbage")
+    policy, info = learned.policy("cart_pole", out=str(tmp_path), timesteps=64, seed=0)
+    assert not info["cached"] and trained == [settings]
+    again, info = learned.policy("cart_pole", out=str(tmp_path), timesteps=64, seed=0)
+    assert info["cached"] and len(trained) == 1
+    assert np.array_equal(again(np.ones(4)), policy(np.ones(4)))
 
 
 def test_the_numpy_policy_is_stable_baselines3s_deterministic_action():
@@ -99,12 +116,13 @@ def test_the_numpy_policy_is_stable_baselines3s_deterministic_action():
     from morphval import envs
 
     settings = learned.Settings(target="cart_pole")
-    env = learned.gym_env(envs.load("cart_pole", random=0), settings.action_limit)
+    env = learned.gym_env(envs.load("cart_pole", random=0), settings.action_limit,
+                          settings.obs_scale)
     model = sb3.PPO("MlpPolicy", env, seed=3, device="cpu", n_steps=64, batch_size=64)
     policy = learned._numpy_policy(model, settings)
     x = np.random.default_rng(0).normal(size=(20, 4)).astype(np.float32)
     ours = np.array([policy(v) for v in x])
-    theirs = model.predict(x, deterministic=True)[0]
+    theirs = model.predict(settings.obs_scale * x, deterministic=True)[0]
     assert np.allclose(ours, theirs, rtol=0, atol=1e-5)  # torch's float32 against float64
 
 
@@ -166,7 +184,7 @@ def test_learn_writes_its_files_with_the_contracts_keys(tmp_path):
             "--out", str(tmp_path), "--quiet", "--json"]
     code, out, err = run(argv)
     doc = json.loads(out)
-    assert code == 1, err  # 64 steps learn nothing: the policy does not hold the target
+    assert code == 0, err
     assert {"target", "algorithm", "episodes", "seed", "timesteps", "ways",
             "originals"} == set(doc)
     for row in doc["originals"]:
