@@ -12,8 +12,9 @@ original better the larger it is, while the same weights fed raw SI numbers shou
   library's defaults but those of ``Settings``) on ``envs.load(target, "balance")``,
   seeded, on the CPU with one torch thread, the dimensionless action clipped to
   +-ACTION_LIMIT, the observation scaled by OBS_SCALE, training episodes of
-  TRAIN_EPISODE ended early once the pendulum has fallen (FALL_ANGLE). The deterministic policy (the Gaussian's mean) is then a small tanh
-  MLP, copied out of torch into numpy: ``Policy`` is a plain callable, obs -> action,
+  TRAIN_EPISODE ended early once the pendulum has fallen (FALL_ANGLE). The
+  deterministic policy (the Gaussian's mean) is then a small tanh MLP, copied out of
+  torch into numpy: ``Policy`` is a plain callable, obs -> action,
   that needs no torch to run. Its weights are cached under the output folder, keyed by
   the training settings (``cache_path``); a second run reuses them, and a file that
   does not read back as such a policy is retrained.
@@ -27,9 +28,9 @@ original better the larger it is, while the same weights fed raw SI numbers shou
   it is (N m where the target's is N): what an off-the-shelf SI environment would do.
   On the target itself the two ways agree to rounding (tested).
 * **next to the LQR**: u_N = -K_t x with K_t the LQR (Q = I, R = I) of the target's
-  dimensionless linearization (``controllers.lqr.dimensionless_gains`` of the morphed
-  form), carried dimensionlessly the same way: the model-based law the learned one
-  stands beside.
+  dimensionless linearization (``controllers.lqr.dimensionless_gains``; the original's
+  morphed form gives the same K_t), carried dimensionlessly the same way: the
+  model-based law the learned one stands beside.
 
 Every law runs the same seeded balance episodes (``EPISODES``, 50 t/gamma each) at each
 growth value (``morph.default_values``: 10 to 10^4 reference lengths). An episode's
@@ -60,8 +61,9 @@ from .errors import InputError, choice, integer
 from .studies import verdict as V
 from .systems import SYSTEMS, System, get
 
-#: the policy's action bound in u_N (a force of the bob's weight is 1): the LQR's peak
-#: on the balance starts is 0.43 (measured), so 1 leaves room
+#: the policy's action bound in u_N (a force of the bob's weight is 1): the target LQR's
+#: peak over five balance episodes is 0.61 on the cart-pole and 0.49 on the pendubot's
+#: limit (measured), so 1 leaves room
 ACTION_LIMIT = 1.0
 #: PPO's rollout and minibatch (fewer where the training is shorter than a rollout)
 N_STEPS, BATCH_SIZE = 2048, 256
@@ -75,10 +77,14 @@ TIMESTEPS = 50_000
 #: the evaluation's 50 for the same steps
 TRAIN_EPISODE = 10.0
 #: the network sees OBS_SCALE times the observation: balance keeps the state within ~0.1
-#: of the goal, where unscaled inputs would need weights of ~100 for the LQR's gains
+#: of the goal, so that unscaled inputs barely move the net's first layer. This, the
+#: exploration below, FALL_ANGLE, the bound above and gamma 0.99 together made PPO learn
+#: within a few minutes: runs lacking one or more of them stayed at returns of 415-545
+#: after 16k-31k steps (seed 0: the pendulum falls); with all of them, 504 after 24,576
+#: steps and 960 after 32,768 (not a sweep: each setting's own share is not measured)
 OBS_SCALE = 10.0
-#: PPO's initial exploration, log of the action's standard deviation: 0.22 in u_N, half
-#: the LQR's peak (the library's 0, std 1, topples the pole from the start)
+#: PPO's initial exploration, log of the action's standard deviation: 0.22 in u_N, a
+#: third of the LQR's peak (the library's 0 is a standard deviation of the whole bound)
 LOG_STD_INIT = -1.5
 #: a training episode ends when an angle leaves +-FALL_ANGLE rad (gymnasium's
 #: InvertedPendulum ends at 0.2): the environment's reward keeps paying ~0.5 a step for a
