@@ -200,12 +200,17 @@ def test_learn_writes_its_files_with_the_contracts_keys(tmp_path):
 
 @pytest.mark.slow
 def test_the_default_training_balances_the_target_and_carries_dimensionlessly(tmp_path):
-    """The README's table: the default policy holds the cart-pole, and the rotary
-    pendulum at the largest default size, carried dimensionlessly."""
+    """The README's table (measured there with 5 episodes): the default policies hold
+    their cart-poles (returns 997.6 and 999.5), carried dimensionlessly they do the same
+    on the largest originals (the same to 0.1), and carried naively they do not (815.6
+    and 881.0). The bars leave a margin of several times those differences."""
     rl()
     doc = learned.learn("cart_pole", out=str(tmp_path), episodes=2)
     for row in doc["originals"]:
-        assert row["on_target"]["dimensionless"]["stabilized_fraction"] == 1
-    rotary = doc["originals"][0]
-    assert rotary["points"][-1]["dimensionless"]["stabilized_fraction"] == 1
-    assert rotary["points"][-1]["naive"]["stabilized_fraction"] == 0
+        own, largest = row["on_target"], row["points"][-1]
+        assert own["dimensionless"]["return"] >= 990
+        assert largest["dimensionless"]["return"] == pytest.approx(
+            own["dimensionless"]["return"], abs=1.0)
+        assert largest["naive"]["return"] < 950 and largest["naive"]["stabilized_fraction"] == 0
+    pendubot = doc["originals"][1]
+    assert pendubot["points"][-1]["dimensionless"]["stabilized_fraction"] == 1
