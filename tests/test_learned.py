@@ -9,6 +9,7 @@ import contextlib
 import io
 import json
 import os
+import sys
 
 import numpy as np
 import pytest
@@ -174,6 +175,14 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, argv, says):
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and says in err, err
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+
+
+def test_training_without_the_extra_is_bad_input_naming_it(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # import fails
+    code, out, err = run(["learn", "cart_pole", "--timesteps", "64", "--out", str(tmp_path),
+                          "--quiet"])
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "rl extra" in err and "pip install" in err
 
 
 @pytest.mark.slow
