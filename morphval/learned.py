@@ -339,14 +339,14 @@ def _numpy_policy(model, settings: Settings) -> Policy:
 
 
 # ---- the laws carried to an original --------------------------------------------------
-def naive(law, target, original):
-    """``law`` (obs -> u_N on ``target``) made an SI policy of the target and fed
-    ``original``'s raw SI state: an action for ``original``'s environment (module
-    docstring). The physics gives the raw state; the returned function takes it."""
-    t, o = target.scaling(), original.scaling()
-    n = len(original.coordinates)
+def naive(law, target):
+    """``law`` (obs -> u_N on ``target``) made an SI policy of the target and fed an
+    original's raw SI state: a function of the original's ``envs.Physics`` (at whatever
+    size it was grown to) giving the action for its environment (module docstring)."""
+    t = target.scaling()
 
     def act(physics) -> np.ndarray:
+        o, n = physics.scaling, physics.J.shape[1]  # the grown original's own scaling
         q = physics.data.qpos[:n] - o.q0
         qd = physics.data.qvel[:n]
         position, velocity = t.state(q + t.q0, qd)  # the raw numbers as the target's SI
@@ -392,8 +392,8 @@ def run_episodes(env, act, episodes: int, bar=None) -> dict:
 WAYS = ("dimensionless", "naive", "lqr")
 
 
-def _actors(policy_, target, system):
-    naive_act = naive(policy_, target, system)
+def _actors(policy_, target):
+    naive_act = naive(policy_, target)
     lqr_act = lqr_law(target)
     return {"dimensionless": lambda obs, physics: policy_(obs),
             "naive": lambda obs, physics: naive_act(physics),
@@ -405,7 +405,7 @@ def evaluate(policy_, system, *, growth=None, episodes=EPISODES, seed=0, bar=Non
     (None: as it is), each from the same seeded starts."""
     target = system.target_system() if system.target is not None else system
     out = {}
-    for way, act in _actors(policy_, target, system).items():
+    for way, act in _actors(policy_, target).items():
         env = envs.load(system, growth=growth, random=seed)
         out[way] = run_episodes(env, act, episodes, bar)
     return out

@@ -156,6 +156,24 @@ def test_a_good_law_carried_naively_to_a_large_original_fails():
                                                     rel=1e-12)
 
 
+def test_naive_sends_the_targets_si_output_to_the_grown_original_as_it_is():
+    """At R = 100 m the rotary pendulum's torque gets the cart-pole policy's newtons as
+    newton metres, and the policy gets the arm's radians as metres (the original's own
+    scaling at that size maps the action back to ctrl)."""
+    from morphval import envs
+
+    base = get("rotary_pendulum")
+    target, law = base.target_system(), random_policy()
+    env = envs.load(base, growth=100.0, random=0)
+    env.reset()
+    physics = env.physics
+    action = learned.naive(law, target)(physics)
+    t = target.scaling()
+    raw = np.concatenate(t.state(physics.data.qpos[:2], physics.data.qvel[:2]))
+    assert np.allclose(physics.scaling.input_back(action), t.input_back(law(raw)),
+                       rtol=1e-12, atol=0)
+
+
 def test_the_originals_of_the_cart_pole():
     assert learned.originals("cart_pole") == ["rotary_pendulum", "pendubot"]
     assert "cart_pole" in learned.targets() and "pendubot" not in learned.targets()
