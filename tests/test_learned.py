@@ -229,8 +229,8 @@ def test_learn_writes_its_files_with_the_contracts_keys(tmp_path):
 def test_the_default_training_balances_the_target_and_carries_dimensionlessly(tmp_path):
     """The README's table (measured there with 5 episodes): the default policies hold
     their cart-poles (returns 997.6 and 999.5), carried dimensionlessly they do the same
-    on the largest originals (the same to 0.1), and carried naively they do not (815.6
-    and 881.0). The bars leave a margin of several times those differences."""
+    on the largest originals (the same to 0.1), and carried naively they do not (792.7
+    and 784.5). The bars leave a margin of several times those differences."""
     rl()
     doc = learned.learn("cart_pole", out=str(tmp_path), episodes=2)
     for row in doc["originals"]:
