@@ -678,21 +678,45 @@ def joint_units(mech) -> tuple:
                  for j in mech.joints)
 
 
-def _rightward(mech, coordinate: str, star) -> int:
-    """+1 if the tip of ``coordinate``'s link moves toward +X as it grows at q* (others
-    at 0), -1 toward -X; +1 where the motion is vertical or the joint not a hinge (a
-    turntable's arm: rho along the tip's travel as its angle grows)."""
+def lever_point(mech, joint, parameter: str):
+    """The point (along, across) of ``joint``'s child frame whose distance from the joint
+    grows with ``parameter`` P: the child link's tip where its length uses P, else the
+    attachment ``at`` of the first joint on the child that uses P (a body offset: a
+    trolley R out along a jib); None where neither does (the joint is no lever of P)."""
+    from .description import Link, Slide
+
+    child = mech.body(joint.child)
+    if isinstance(joint, Slide) or not isinstance(child, Link):
+        return None
+    if parameter in _names(mech, child.length):
+        return (mech.expression(child.length), 0)
+    for j in mech.joints:
+        if j.parent == child.name and j.at is not None and parameter in _names(mech, j.at):
+            return tuple(mech.expression(v) for v in mech.attach(j))
+    return None
+
+
+def _names(mech, value) -> set:
+    """The parameter names a value (or an (along, across) pair) uses."""
+    values = value if isinstance(value, (tuple, list)) else (value,)
+    return {s.name for v in values for s in mech.expression(v).free_symbols}
+
+
+def _rightward(mech, parameter: str, coordinate: str, star) -> int:
+    """+1 if the lever point (``lever_point``) of ``coordinate``'s link moves toward +X as
+    it grows at q* (others at 0), -1 toward -X; +1 where the motion is vertical or the
+    joint not a hinge (a turntable's arm: rho along the tip's travel as its angle grows)."""
     import sympy as sp
 
     from .derive import frames
-    from .description import Hinge, Link
+    from .description import Hinge
 
     joint = mech.joint(coordinate)
-    child = mech.body(joint.child)
-    if type(joint) is not Hinge or not isinstance(child, Link):
+    point = lever_point(mech, joint, parameter) if type(joint) is Hinge else None
+    if point is None:
         return 1
     q, _ = coordinates(*mech.coordinates)
-    tip_x = frames(mech, q)[child.name].point(mech.expression(child.length), 0).cartesian()[0]
+    tip_x = frames(mech, q)[joint.child].point(*point).cartesian()[0]
     i = mech.coordinates.index(coordinate)
     at = {qj: (star if j == i else 0) for j, qj in enumerate(q)}
     v = sp.sympify(sp.diff(tip_x, q[i]).xreplace(at).xreplace(
@@ -716,7 +740,7 @@ def mechanism_limits(mech, family: Family, repeating=None, star=None, sign=None)
 
     return limits(derive(mech), [(p.name, p.unit) for p in mech.parameters], joint_units(mech),
                   family, repeating, star,
-                  sign if sign is not None else functools.partial(_rightward, mech))
+                  sign if sign is not None else functools.partial(_rightward, mech, family.parameter))
 
 
 #: the fields of a description's parts that hold values (expressions of parameters)
@@ -746,8 +770,9 @@ def _free(name: str, taken) -> str:
 def target_mechanism(mech, limit: Limit):
     """The limit as a described ``Mechanism`` ``<name>_target``: the grown hinge or turntable
     (a child of the world) replaced by a ``Slide`` along its tip's tangent, in rho's sense,
-    carrying a ``PointMass`` cart of the limit's cart mass; the grown link's children
-    re-attached to the cart with their ``zero`` (a slide's ``direction``) turned by the
+    carrying a ``PointMass`` cart of the limit's cart mass; the grown link's children,
+    which must hang at its lever point (``lever_point``: its tip, or the body offset P
+    out), re-attached to the cart with their ``zero`` (a slide's ``direction``) turned by the
     link's axis angle at q* (under a turntable, unturned: their plane's X is already the
     tip's travel); the grown hinge's actuators moved to the slide (the
     force along rho, ``morph``'s step 3). The hinge's own damping and armature enter
@@ -756,7 +781,7 @@ def target_mechanism(mech, limit: Limit):
     import sympy as sp
 
     from .derive import frames
-    from .description import WORLD, Hinge, Link, Mechanism, PointMass, Slide, Turntable
+    from .description import WORLD, Hinge, Mechanism, PointMass, Slide, Turntable
 
     if tuple(c.original for c in limit.coordinates) != mech.coordinates:
         raise InputError("limit", f"is not a limit of {mech.name!r} (its coordinates are "
@@ -774,8 +799,10 @@ def target_mechanism(mech, limit: Limit):
     turntable = type(joint) is Turntable
     if type(joint) is not Hinge and not turntable or joint.parent != WORLD:
         raise InputError(w, "the grown joint must be a Hinge or a Turntable on the world")
-    if not isinstance(link, Link) or mech.expression(link.length) != mech.symbols()[limit.parameter]:
-        raise InputError(w, f"must carry a Link of length {limit.parameter}")
+    point = lever_point(mech, joint, limit.parameter)
+    if point is None:
+        raise InputError(w, f"must carry a Link whose length or a joint on it at a distance "
+                            f"{limit.parameter} out")
     q, _ = coordinates(*mech.coordinates)
     i = mech.coordinates.index(c.original)
     at_star = {qj: (c.star if j == i else 0) for j, qj in enumerate(q)}
@@ -793,7 +820,7 @@ def target_mechanism(mech, limit: Limit):
             joints.append(Slide(x, WORLD, cart_name, direction=sp.sstr(direction),
                                 at=getattr(joint, "at", None)))
         elif j.parent == link.name:
-            joints.append(_reattach(mech, j, link, cart_name, axis, turntable))
+            joints.append(_reattach(mech, j, point, cart_name, axis, turntable))
         else:
             joints.append(j)
     bodies = tuple(PointMass(cart_name, sp.sstr(cart.mass)) if b is link else b for b in mech.bodies)
@@ -806,9 +833,9 @@ def target_mechanism(mech, limit: Limit):
                            f"({limit.family.name})")
 
 
-def _reattach(mech, j, link, cart: str, axis, turntable: bool = False):
-    """Joint ``j`` (at ``link``'s tip: the origin of the plane a turntable's arm offers)
-    moved onto the cart, its angle turned by ``axis``."""
+def _reattach(mech, j, point, cart: str, axis, turntable: bool = False):
+    """Joint ``j`` (at the lever ``point``, ``lever_point``; under a turntable the origin of
+    the plane its arm offers) moved onto the cart, its angle turned by ``axis``."""
     import sympy as sp
 
     from .description import Hinge, Slide
@@ -817,9 +844,10 @@ def _reattach(mech, j, link, cart: str, axis, turntable: bool = False):
     if type(j) not in (Hinge, Slide):
         raise InputError(w, f"a {type(j).__name__} on the grown link is not handled")
     along, across = (mech.expression(v) for v in mech.attach(j))
-    tip = 0 if turntable else mech.expression(link.length)
-    if sp.simplify(along - tip) != 0 or across != 0:
-        raise InputError(w, f"must hang at the tip of {link.name!r} to ride on the cart")
+    tip = (0, 0) if turntable else point
+    if sp.simplify(along - tip[0]) != 0 or sp.simplify(across - tip[1]) != 0:
+        raise InputError(w, f"must hang at the lever's end ({sp.sstr(tip[0])}, "
+                            f"{sp.sstr(tip[1])}) of {j.parent!r} to ride on the cart")
     if type(j) is Hinge:
         return dataclasses.replace(j, parent=cart, at=None,
                                    zero=sp.sstr(axis + mech.expression(j.zero)))
@@ -829,4 +857,4 @@ def _reattach(mech, j, link, cart: str, axis, turntable: bool = False):
 
 __all__ = ["MAX_ORDER", "family_of", "CartMass", "Condition", "Coordinate",
            "Family", "Limit", "epsilon", "joint_units", "laurent", "limits", "mechanism_limits",
-           "morph", "morph_mechanism", "target_mechanism"]
+           "lever_point", "morph", "morph_mechanism", "target_mechanism"]

@@ -358,10 +358,11 @@ def growth(name: str, parameter: str, doc: str, expected_order: int, rules=None,
 
 
 def _lever(mech: Mechanism, j, grown: str | None) -> bool:
-    """Whether joint ``j`` carries a link whose length is (grows with) ``grown``."""
-    child = mech.body(j.child)
-    return grown is not None and isinstance(child, Link) and not isinstance(j, Slide) \
-        and grown in {str(s) for s in mech.expression(child.length).free_symbols}
+    """Whether joint ``j`` is a lever of ``grown``: its link's length, or a joint's offset on
+    it, grows with it (``limit.lever_point``)."""
+    from .limit import lever_point
+
+    return grown is not None and lever_point(mech, j, grown) is not None
 
 
 def _framing(mech: Mechanism, grown: str | None) -> Framing:

@@ -4,7 +4,12 @@ Camera (``SystemView.plan_camera``). A free camera looks at the thesis's
 X-Y plane face on: MuJoCo's x-z plane seen along +y (azimuth 90, elevation 0)
 for the planar systems; for the rotary pendulum, the pendulum's swing plane
 seen from outside the arm's circle, 20 degrees off the arm's line so that the
-arm does not hide behind the pendulum. What is kept in view is a short list of
+arm does not hide behind the pendulum. A load that swings in two axes (a
+spatial framing: the cranes, the two-axis pendulums) is seen 35 degrees off
+either and 30 degrees from above, where a sway along each horizontal axis
+moves it on screen by at least half its length, the two in directions 40
+degrees or more apart (``sway_view``); face on, a sway along the line of sight
+would not show at all. What is kept in view is a short list of
 world points per system (the system's ``framing``): the moving parts (ball; cart and bob;
 arm tip and bob; elbow and bob) and, where it is near, the fixed pivot.
 Everything is sized by the system's reference length (ball radius R_o,
@@ -86,6 +91,11 @@ LINK_RADIUS = 0.1
 #: rotary pendulum: camera azimuth off the arm's line, degrees; elevation
 ROTARY_AZIMUTH_OFFSET = 20.0
 ROTARY_ELEVATION = -5.0
+#: a load swinging in two axes (``Framing.spatial``): the view turned this far off face on
+#: (off the arm's line under an arm), degrees, and looking this far down, so that a sway
+#: along either horizontal axis moves the load on screen, in directions apart
+#: (``sway_view``: along the view's axis, face on, it would not move at all)
+SPATIAL_AZIMUTH_OFFSET, SPATIAL_ELEVATION = 35.0, -30.0
 #: a fixed azimuth while the arm's angle stays within this of its mean, degrees
 ROTARY_FIXED_SPREAD = 45.0
 #: the view holds the points' box times MARGIN, plus PAD reference lengths
@@ -210,6 +220,17 @@ def _basis(azimuth: float, elevation: float):
     return f, r, np.cross(r, f)
 
 
+def sway_view(azimuth: float, elevation: float, axes) -> tuple[list, float]:
+    """How a view (``_basis``) shows sways along the horizontal unit ``axes``: each one's
+    screen displacement (right, up) per unit, and the angle between the first two on
+    screen, degrees (0: the two sways look alike)."""
+    _, r, u = _basis(azimuth, elevation)
+    shown = [np.array([np.dot(a, r), np.dot(a, u)]) for a in np.asarray(axes, float)]
+    a, b = shown[0], shown[1]
+    cos = np.dot(a, b) / max(np.linalg.norm(a) * np.linalg.norm(b), 1e-300)
+    return shown, float(np.degrees(np.arccos(np.clip(abs(cos), 0.0, 1.0))))
+
+
 @dataclass
 class CameraPlan:
     """Per-frame free cameras for one view and how they were chosen."""
@@ -255,6 +276,7 @@ class SystemView:
         self._spheres = {g: float(m.geom_size[g][0]) for g in range(m.ngeom)
                          if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE}
         for name in self.focus.front:  # planar hinges turn about y: body y is world y
+            # (a spatial framing has no front: its links leave the plane)
             shift = FRONT_SHIFT[0] + FRONT_SHIFT[1] * self.scale
             m.geom(name).pos[1] += shift if self.behind else -shift
         self._floors = [g for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE
@@ -287,10 +309,15 @@ class SystemView:
 
     # ---- camera ----------------------------------------------------------
     def _angles(self, P):
-        """Per-frame (azimuth, elevation) and whether the azimuth is fixed."""
+        """Per-frame (azimuth, elevation) and whether the azimuth is fixed: face on to the
+        plane, or turning with the arm; a ``spatial`` framing's view is turned
+        SPATIAL_AZIMUTH_OFFSET off and looks SPATIAL_ELEVATION down (``sway_view``)."""
         k = len(P)
+        spatial = self.focus.spatial
+        behind = 180.0 if self.behind else 0.0
         if not self.focus.rotary:
-            return np.full(k, 270.0 if self.behind else 90.0), 0.0, True
+            az = 90.0 + behind + (SPATIAL_AZIMUTH_OFFSET if spatial else 0.0)
+            return np.full(k, az), SPATIAL_ELEVATION if spatial else 0.0, True
         tip = P[:, 0, :2]
         psi = np.degrees(np.arctan2(tip[:, 1], tip[:, 0]))
         mean = math.degrees(math.atan2(np.mean(np.sin(np.radians(psi))),
@@ -298,8 +325,9 @@ class SystemView:
         spread = np.max(np.abs((psi - mean + 180.0) % 360.0 - 180.0))
         fixed = spread <= ROTARY_FIXED_SPREAD
         az = np.full(k, mean) if fixed else psi
-        az = az + 180.0 + ROTARY_AZIMUTH_OFFSET + (180.0 if self.behind else 0.0)
-        return az, ROTARY_ELEVATION, fixed
+        if spatial:
+            return az + 180.0 + SPATIAL_AZIMUTH_OFFSET + behind, SPATIAL_ELEVATION, fixed
+        return az + 180.0 + ROTARY_AZIMUTH_OFFSET + behind, ROTARY_ELEVATION, fixed
 
     def screen_shift(self, q_a, q_b) -> float:
         """How far right on screen the first moving point goes from state q_a to q_b (m)."""

@@ -438,7 +438,9 @@ class Framing:
     ``anchor_half``: the largest with the anchors in view (beyond it they are
     dropped as far); ``rotary``: the view turns with an arm about the vertical;
     ``front``: geoms drawn nearer the camera than the rest of the plane (the
-    swinging link and bob, which would pass behind the cart or the first link).
+    swinging link and bob, which would pass behind the cart or the first link);
+    ``spatial``: the moving parts swing in two axes, so the view is oblique (from above
+    and off the plane's normal) to show both.
     """
 
     moving: tuple
@@ -448,6 +450,7 @@ class Framing:
     anchor_half: float = 20.0
     rotary: bool = False
     front: tuple = ()
+    spatial: bool = False
 
 
 @dataclass(frozen=True)
