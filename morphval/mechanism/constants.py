@@ -15,19 +15,29 @@ value                  name                        unit
 link length            ``L_<body>``                m
 mass                   ``m_<body>``                kg
 centroidal inertia     ``I_<body>``                kg m^2
+inertia tensor         ``I_<body>`` (its shape kept)  kg m^2
 com (along, across)    ``Lc_<body>``, ``Hc_<body>``  m
 joint at               ``l_<joint>``, ``h_<joint>``  m
 joint damping          ``d_<joint>``               N m s (turning), N s/m
 joint armature         ``a_<joint>``               kg m^2 (turning), kg
+joint stiffness        ``k_<joint>``               N m (turning), N/m
+slide springref        ``ref_<joint>``             m
 ball radius            ``radius_<joint>``          m
 track surface          ``surface_<joint>``         m
 circular track         ``track_<joint>``           m
 gravity                ``g``                       m/s^2
 =====================  ==========================  ======================
 
-(``<joint>`` is the joint's coordinate). A zero stays a literal 0 (the structure:
-an undamped joint has no damping), and so do angles (``zero``, ``direction``: their
-unit is the radian, dimensionless), gears (numbers) and a root joint's ``at`` (the
+(``<joint>`` is the joint's coordinate). A full inertia tensor of numbers
+(``Link.inertia``, 3 principal moments or 6 components) becomes one parameter
+``I_<body>``, its largest component in magnitude, times the tensor's fixed shape
+(each component ``c*I_<body>``, c an exact fraction): sampled parameter sets scale the
+tensor as a whole and so keep it positive definite with the triangle inequality, and the
+dimensional analysis sees one inertia per body, as for an isotropic one; a tensor that
+mixes numbers and expressions has each nonzero number named ``I<xx...yz>_<body>``. A zero stays a literal 0 (the structure:
+an undamped joint has no damping), and so do angles (``zero``, ``direction``, a hinge's
+``springref``: their
+unit is the radian, dimensionless), gears (numbers), axes and quaternions (directions) and a root joint's ``at`` (the
 world position of the tree's root shifts V by a constant and enters no equation, as
 in the MJCF reader). A generated name that a parameter already has is an InputError
 asking for the value as a parameter.
@@ -87,14 +97,39 @@ def _body(namer: _Namer, body):
     if isinstance(body, Link):
         changes.update(
             length=namer.value(body.length, f"L_{b}", "length", f"length of link {b!r}"),
-            inertia=namer.value(body.inertia, f"I_{b}", "inertia",
-                                f"centroidal inertia of link {b!r}"),
+            inertia=_inertia(namer, body),
             com=namer.pair(body.com, (f"Lc_{b}", f"Hc_{b}"), f"mass centre of link {b!r}"))
     return dataclasses.replace(body, **changes)
 
 
+#: the names of a tensor's components (``Link.inertia``: 3 principal moments or 6)
+TENSOR = ("xx", "yy", "zz", "xy", "xz", "yz")
+
+
+def _inertia(namer: _Namer, body):
+    """A link's inertia, one number or each component of a tensor, named."""
+    b, doc = body.name, f"centroidal inertia of link {body.name!r}"
+    if not isinstance(body.inertia, (tuple, list)):
+        return namer.value(body.inertia, f"I_{b}", "inertia", doc)
+    plain = all(_number(v) or (isinstance(v, numbers.Real) and v == 0) for v in body.inertia)
+    if plain and any(map(_number, body.inertia)):
+        return _shaped(namer, body, doc)
+    return tuple(namer.value(v, f"I{c}_{b}", "inertia", f"{doc}, I{c}")
+                 for v, c in zip(body.inertia, TENSOR))
+
+
+def _shaped(namer: _Namer, body, doc: str) -> tuple:
+    """A tensor of numbers as ``c*I_<body>`` (module docstring)."""
+    import sympy as sp
+
+    scale = max(abs(float(v)) for v in body.inertia)
+    name = namer.value(scale, f"I_{body.name}", "inertia", f"{doc}, its largest component")
+    return tuple(f"({sp.nsimplify(float(v) / scale, rational=True)})*{name}" if v else 0.0
+                 for v in body.inertia)
+
+
 def _joint(namer: _Namer, joint):
-    from .description import WORLD, Hinge, Roll, Turntable
+    from .description import WORLD, Hinge, Roll, Slide, Turntable
 
     c = joint.coordinate
     turns = isinstance(joint, (Hinge, Turntable)) or (isinstance(joint, Roll) and not joint.straight)
@@ -103,6 +138,12 @@ def _joint(namer: _Namer, joint):
                                "slide damping", f"viscous damping of joint {c!r}"),
         "armature": namer.value(joint.armature, f"a_{c}", "inertia" if turns else "mass",
                                 f"armature (rotor inertia) of joint {c!r}")}
+    if isinstance(joint, (Hinge, Slide)):
+        changes["stiffness"] = namer.value(joint.stiffness, f"k_{c}", "hinge stiffness" if turns
+                                           else "slide stiffness", f"spring stiffness of joint {c!r}")
+        if isinstance(joint, Slide):
+            changes["springref"] = namer.value(joint.springref, f"ref_{c}", "length",
+                                               f"spring reference of joint {c!r}")
     if getattr(joint, "at", None) is not None and joint.parent != WORLD:
         changes["at"] = namer.pair(joint.at, (f"l_{c}", f"h_{c}"),
                                    f"attachment of joint {c!r} on {joint.parent!r}")

@@ -37,7 +37,8 @@ normal alone, so the isotropy assumes nothing; only under a turntable does a
 body turn about two axes (the vertical and its plane's normal), and only there
 does I_b |omega_b|^2 rest on it. The input map B comes from the actuators'
 virtual work: an actuator of gear k on joint j does dW = k u dq_j, so its
-column is k dq_j/dq. Joint damping d_j adds the generalized force -d_j q_j'
+column is k dq_j/dq. A joint spring of stiffness k_j adds k_j (q_j - q_ref,j)^2 / 2 to V
+(``springs``). Joint damping d_j adds the generalized force -d_j q_j'
 (``Lagrangian.damping``, the diagonal D). ``lagrange.Lagrangian`` turns these
 into M = d^2T/dq'dq' and C q' + G by Lagrange's equation (sympy.physics.mechanics'
 ``LagrangesMethod``) and writes C as a matrix by the Christoffel symbols of M
@@ -196,13 +197,11 @@ def mass_centres(mech: Mechanism, q) -> dict:
     return {name: c.cartesian() for name, c in _centres(mech, frames(mech, q)).items()}
 
 
-@functools.lru_cache(maxsize=None)
-def derive(mech: Mechanism) -> Lagrangian:
-    """T, V and B of ``mech`` in its parameter symbols (``Mechanism.symbols``); cached per
-    description (a frozen, hashable value), as every form and the morph start here."""
+def planar_energies(mech: Mechanism, q, qd) -> tuple:
+    """T (without the armatures) and V (without the springs) of a planar description
+    (module docstring) in the symbols q, q'."""
     import sympy as sp
 
-    q, qd = coordinates(*mech.coordinates)
     f = frames(mech, q)
     centres = _centres(mech, f)
     g = mech.expression(mech.gravity)
@@ -214,8 +213,39 @@ def derive(mech: Mechanism) -> Lagrangian:
             spin2 = rate(f[body.name].heading, q, qd) ** 2 + rate(f[body.name].angle, q, qd) ** 2
             T += mech.expression(body.inertia) * spin2 / 2
         V += m * g * c.cartesian()[2]
+    return T, V
+
+
+def springs(mech: Mechanism, q):
+    """The joint springs' potential, sum_j k_j (q_j - q_ref,j)^2 / 2 over the joints with
+    a nonzero ``stiffness`` (MuJoCo's joint ``stiffness`` and ``springref``)."""
+    import sympy as sp
+
+    V = sp.Integer(0)
+    for j, x in zip(mech.joints, q):
+        k = mech.expression(getattr(j, "stiffness", 0))
+        if k != 0:
+            V += k * (x - mech.expression(j.springref)) ** 2 / 2
+    return V
+
+
+@functools.lru_cache(maxsize=None)
+def derive(mech: Mechanism) -> Lagrangian:
+    """T, V and B of ``mech`` in its parameter symbols (``Mechanism.symbols``); cached per
+    description (a frozen, hashable value), as every form and the morph start here. A
+    description with 3-D features has its T and V from ``spatial.energies``, a planar
+    one from ``planar_energies``."""
+    import sympy as sp
+
+    q, qd = coordinates(*mech.coordinates)
+    if mech.spatial:
+        from .spatial import energies
+    else:
+        energies = planar_energies
+    T, V = energies(mech, q, qd)
     for j, v in zip(mech.joints, qd):
         T += mech.expression(j.armature) * v ** 2 / 2
+    V += springs(mech, q)
     columns = [[mech.expression(a.gear) * sp.diff(q[mech.coordinates.index(a.joint)], qi)
                 for qi in q] for a in mech.actuators]
     B = sp.Matrix(columns).T if columns else sp.zeros(len(q), 0)

@@ -39,6 +39,34 @@ Two joints leave the plain hinge and slide:
   coordinates (X along the tip's velocity as the coordinate grows, Y up), and
   are described there by the plain joints; their kinematics are 3-D.
 
+In three dimensions (``SPATIAL``) a body's frame is MuJoCo's body frame: x its axis
+(the description's along), z its across (in the world, up: the plane's Y), and
+y = z x x, so that the plane's normal (out of the X-Y plane, counterclockwise turns)
+is -y. A 3-D vector (an axis, a tensor) is given in these (x, y, z). Three features
+leave the plane:
+
+* ``Hinge(..., axis=(x, y, z))`` turns the child by +q (``sense="ccw"``; -q for
+  ``"cw"``) about ``axis``, and ``Slide(..., axis=(x, y, z))`` moves it q along
+  ``axis``, a nonzero vector (normalized here) in the **parent's frame**, the
+  frame the child has before its joints turn it less its ``zero`` turn (for a
+  body's later joints, as its earlier joints have turned it). Omitted, a hinge's
+  axis is the plane's normal (0, -1, 0) and a slide's (cos d, 0, sin d) for its
+  ``direction`` d, today's planar joints. MuJoCo gives a joint's axis in the
+  child's own frame, which the hinge's ``zero`` turned by z about -y from the
+  parent's: the MJCF's axis is R(z)^T axis, R(z) = [[cos z, 0, -sin z], [0, 1, 0],
+  [sin z, 0, cos z]];
+* a body with several joints: each names it as its child, listed one after the
+  other in MuJoCo's order within the body, and each turns (moves) the body in turn
+  about (along) its axis through the body's origin, as MuJoCo applies a body's
+  joints; the first places the body (``at``, ``zero``), the later ones have neither;
+* a ``Link`` with a full inertia tensor (``Link``).
+
+A description with none of these is planar and is derived in the plane, its
+equations unchanged (an axis that keeps to the plane, a hinge's along y or a slide's
+along x or z, is written the planar way, ``planar_axis``, and is not a 3-D feature); one with any is derived in 3-D (``mechanism.spatial``) and
+may not use a ``Roll`` or ``Turntable``. Joint springs (``stiffness``,
+``springref``) are a potential energy in either.
+
 A value (length, mass, com, inertia, at, zero, direction, radius, surface,
 track) is a number in SI units, a parameter's name or an expression of
 parameters (``"L1/2"``, ``"m1*L1**2/12"``, ``"pi/2"``) of the right dimension;
@@ -103,6 +131,15 @@ class Link:
     """A rigid link: ``length`` along its axis, ``mass`` with its centre ``com`` (along the
     axis from the joint, or (along, across)), centroidal ``inertia`` (0: a point mass).
 
+    ``inertia`` is one number (isotropic, as always), or a full centroidal tensor in the
+    body's frame (``SPATIAL``): principal moments ``(Ixx, Iyy, Izz)`` about the axes of
+    ``inertia_frame``, a unit quaternion (w, x, y, z) turning the body's frame into the
+    principal one (MuJoCo's ``diaginertia`` with the inertial's ``quat``; default the
+    body's own axes), or the six components ``(Ixx, Iyy, Izz, Ixy, Ixz, Iyz)`` of the
+    tensor (MuJoCo's ``fullinertia``, same order and sign convention). Either must be
+    positive definite with its principal moments obeying the triangle inequality
+    A + B >= C, as MuJoCo's compiler requires.
+
     ``drawn`` (one of DRAWINGS) is how pictures show it, nothing more (the model's mass,
     inertia and contacts do not change): ``"rod"`` from the joint to the tip, ``"disk"`` a
     disk of radius ``length`` about the joint in the plane with its rod as a spoke (a
@@ -112,8 +149,9 @@ class Link:
     length: Value
     mass: Value
     com: Value | tuple
-    inertia: Value = 0.0
+    inertia: Value | tuple = 0.0
     drawn: str = "rod"
+    inertia_frame: tuple | None = None
 
     def __post_init__(self):
         if self.drawn not in DRAWINGS:
@@ -136,7 +174,9 @@ class PointMass:
 
 @dataclass(frozen=True)
 class Hinge:
-    """A revolute joint about the plane's normal: coordinate ``coordinate`` [rad]."""
+    """A revolute joint: coordinate ``coordinate`` [rad], about the plane's normal, or about
+    ``axis`` (``SPATIAL``); ``stiffness`` k and ``springref`` q_ref a spring of potential
+    k (q - q_ref)^2 / 2 (MuJoCo's joint attributes of those names)."""
 
     coordinate: str
     parent: str
@@ -147,11 +187,15 @@ class Hinge:
     range: tuple = (-math.pi, math.pi)
     damping: Value = 0.0
     armature: Value = 0.0
+    axis: tuple | None = None
+    stiffness: Value = 0.0
+    springref: Value = 0.0
 
 
 @dataclass(frozen=True)
 class Slide:
-    """A prismatic joint along ``direction`` (from the parent's axis): coordinate [m]."""
+    """A prismatic joint along ``direction`` (from the parent's axis), or along ``axis``
+    (``SPATIAL``): coordinate [m]; ``stiffness``, ``springref`` as ``Hinge``'s."""
 
     coordinate: str
     parent: str
@@ -161,6 +205,9 @@ class Slide:
     range: tuple = (-2.0, 2.0)
     damping: Value = 0.0
     armature: Value = 0.0
+    axis: tuple | None = None
+    stiffness: Value = 0.0
+    springref: Value = 0.0
 
 
 @dataclass(frozen=True)
@@ -275,6 +322,7 @@ class Mechanism:
 
         for f, value in named(self).items():  # bare SI numbers become parameters
             object.__setattr__(self, f, value)
+        object.__setattr__(self, "joints", tuple(planar_axis(j) for j in self.joints))
 
         validate(self)
 
@@ -306,6 +354,19 @@ class Mechanism:
         """``value`` (number, parameter name or expression) as a sympy expression."""
         return expression(value, self.symbols(), where)
 
+    def joints_of(self, body: str) -> tuple:
+        """The joints whose child is ``body``, in MuJoCo's order within the body."""
+        return tuple(j for j in self.joints if j.child == body)
+
+    @property
+    def spatial(self) -> bool:
+        """Whether the description uses a 3-D feature (module docstring): a joint's
+        ``axis``, a body with several joints, or a full inertia tensor."""
+        children = [j.child for j in self.joints]
+        return (any(getattr(j, "axis", None) is not None for j in self.joints)
+                or len(set(children)) < len(children)
+                or any(isinstance(getattr(b, "inertia", 0), (tuple, list)) for b in self.bodies))
+
     def parent_joint(self, body: str):
         """The joint whose child is ``body`` (None for the world)."""
         return next((j for j in self.joints if j.child == body), None)
@@ -322,6 +383,36 @@ class Mechanism:
 
 
 # --------------------------------------------------------------------------
+#: a slide's axis along one of the plane's four directions -> its ``direction``
+_PLANAR_SLIDES = {(1, 0): 0.0, (0, 1): "pi/2", (-1, 0): "pi", (0, -1): "-pi/2"}
+
+
+def planar_axis(joint):
+    """``joint`` with a stated axis that keeps to the plane written the planar way: a
+    hinge about (0, y, 0) is a hinge about the normal (its sense turned where y > 0), a
+    slide along (x, 0, 0) or (0, 0, z) (with no ``direction``) one of ``direction`` 0,
+    pi/2, pi, -pi/2, so that a planar mechanism with its axes written out is derived,
+    and modelled, exactly as without them (``Mechanism.spatial``). Anything else, an
+    axis that is not three numbers included, is left for the validator."""
+    import dataclasses
+
+    axis = getattr(joint, "axis", None)
+    if not (isinstance(axis, (tuple, list)) and len(axis) == 3 and all(
+            isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
+            for x in axis)):
+        return joint
+    x, y, z = axis
+    if isinstance(joint, Hinge) and x == z == 0 and y != 0 and joint.sense in SENSES:
+        flip = {"ccw": "cw", "cw": "ccw"}
+        return dataclasses.replace(joint, axis=None,
+                                   sense=joint.sense if y < 0 else flip[joint.sense])
+    key = (math.copysign(1, x) if x else 0, math.copysign(1, z) if z else 0)
+    if isinstance(joint, Slide) and y == 0 and key in _PLANAR_SLIDES and 0 in key \
+            and joint.direction == 0.0:
+        return dataclasses.replace(joint, axis=None, direction=_PLANAR_SLIDES[key])
+    return joint
+
+
 def expression(value, symbols: dict, where: str):
     """A number, a parameter's name or an arithmetic expression of parameters (with
     sin, cos, sqrt, pi) as a sympy expression; unknown names are an InputError."""

@@ -43,9 +43,13 @@ from .description import WORLD, Hinge, Link, Mechanism, Roll, Slide, Turntable
 
 
 def _number(mech: Mechanism, value, values: dict, where: str) -> float:
+    return _float(mech, mech.expression(value, where), values, where)
+
+
+def _float(mech: Mechanism, expr, values: dict, where: str) -> float:
+    """A sympy expression of the parameters at ``values``, a finite float."""
     symbols = mech.symbols()
-    expr = mech.expression(value, where).xreplace({symbols[k]: v for k, v in values.items()})
-    x = float(expr)
+    x = float(expr.xreplace({symbols[k]: v for k, v in values.items()}))
     if not math.isfinite(x):
         raise InputError(where, f"is not finite at these parameters, got {x}")
     return x
@@ -104,9 +108,14 @@ def build(mech: Mechanism, values: dict):
         w = f"joint {j.coordinate!r}"
         passive = dict(damping=num(j.damping, f"{w}: damping"),
                        armature=num(j.armature, f"{w}: armature"))
+        passive.update(_spring(j, num, w))
+        if mech.parent_joint(j.child) is not j:  # a body's later joint (description)
+            joints[j.coordinate] = elements[j.child].add(
+                "joint", name=j.coordinate, **_axis(mech, j, values), **passive)
+            continue
         build_joint = _BUILD[type(j)]
         body, joints[j.coordinate], centre = build_joint(
-            root, elements[j.parent], _offered(mech, j.parent, num), mech, j, num, passive)
+            root, elements[j.parent], _offered(mech, j.parent, num), mech, j, num, passive, values)
         elements[j.child] = body
         _inertial(mech, body, mech.body(j.child), num, L, centre)
         if not isinstance(j, Roll):
@@ -117,25 +126,48 @@ def build(mech: Mechanism, values: dict):
     return root
 
 
-def _hinge(root, parent, plane, mech, j: Hinge, num, passive):
+def _spring(j, num, w: str) -> dict:
+    """MuJoCo's ``stiffness`` and ``springref`` of a sprung hinge or slide (none where the
+    stiffness is 0, so that an unsprung joint's MJCF is as it always was)."""
+    k = num(getattr(j, "stiffness", 0.0), f"{w}: stiffness")
+    return dict(stiffness=k, springref=num(j.springref, f"{w}: springref")) if k else {}
+
+
+def _axis(mech: Mechanism, j, values: dict) -> dict:
+    """``type`` and ``axis`` of a hinge or slide in its body's frame: the planar ones, or
+    a stated axis turned back by the body's zero (``spatial.axis_in_body``) times the
+    hinge's sense."""
+    from .spatial import axis_in_body, body_zero
+
+    kind = "hinge" if isinstance(j, Hinge) else "slide"
+    if j.axis is None and mech.parent_joint(j.child) is j:
+        if kind == "hinge":
+            return dict(type=kind, axis=mu.CCW if j.sense == "ccw" else mu.CW)
+        d = _number(mech, j.direction, values, f"joint {j.coordinate!r}: direction")
+        return dict(type=kind, axis=(math.cos(d), 0.0, math.sin(d)))
+    b = [_float(mech, x, values, f"joint {j.coordinate!r}: axis")
+         for x in axis_in_body(mech, j, body_zero(mech, j.child))]
+    sign = -1.0 if kind == "hinge" and j.sense == "cw" else 1.0
+    return dict(type=kind, axis=tuple(sign * x for x in b))
+
+
+def _hinge(root, parent, plane, mech, j: Hinge, num, passive, values):
     w = f"joint {j.coordinate!r}"
     at = [num(v, f"{w}: at") for v in mech.attach(j)]
     body = parent.add("body", name=j.child, **plane.placed(*at, num(j.zero, f"{w}: zero")))
-    axis = mu.CCW if j.sense == "ccw" else mu.CW
-    return body, body.add("joint", name=j.coordinate, type="hinge", axis=axis, **passive), (0, 0, 0)
-
-
-def _slide(root, parent, plane, mech, j: Slide, num, passive):
-    w = f"joint {j.coordinate!r}"
-    at = [num(v, f"{w}: at") for v in mech.attach(j)]
-    body = parent.add("body", name=j.child, **plane.placed(*at, 0.0))
-    d = num(j.direction, f"{w}: direction")
-    joint = body.add("joint", name=j.coordinate, type="slide", axis=(math.cos(d), 0.0, math.sin(d)),
-                     **passive)
+    joint = body.add("joint", name=j.coordinate, **_axis(mech, j, values), **passive)
     return body, joint, (0, 0, 0)
 
 
-def _turntable(root, parent, plane, mech, j: Turntable, num, passive):
+def _slide(root, parent, plane, mech, j: Slide, num, passive, values):
+    w = f"joint {j.coordinate!r}"
+    at = [num(v, f"{w}: at") for v in mech.attach(j)]
+    body = parent.add("body", name=j.child, **plane.placed(*at, 0.0))
+    joint = body.add("joint", name=j.coordinate, **_axis(mech, j, values), **passive)
+    return body, joint, (0, 0, 0)
+
+
+def _turntable(root, parent, plane, mech, j: Turntable, num, passive, values):
     z = num(j.zero, f"joint {j.coordinate!r}: zero")
     body = parent.add("body", name=j.child,
                       xyaxes=(math.cos(z), math.sin(z), 0.0, -math.sin(z), math.cos(z), 0.0))
@@ -143,7 +175,7 @@ def _turntable(root, parent, plane, mech, j: Turntable, num, passive):
     return body, body.add("joint", name=j.coordinate, type="hinge", axis=axis, **passive), (0, 0, 0)
 
 
-def _roll(root, parent, plane, mech, j: Roll, num, passive):
+def _roll(root, parent, plane, mech, j: Roll, num, passive, values):
     w = f"joint {j.coordinate!r}"
     Ro, H = num(j.radius, f"{w}: radius"), num(j.surface, f"{w}: surface")
     side = 1.0 if j.side == "outside" else -1.0
@@ -185,13 +217,32 @@ def _inertial(mech, element, body, num, L, origin) -> None:
     if not isinstance(body, Link):
         mu.point_mass(element, origin, m, L)
         return
+    along, across = (num(v, f"{w}: com") for v in body.centre)
+    pos = tuple(np.add(origin, (along, 0, across)))
+    if isinstance(body.inertia, (tuple, list)):
+        _tensor(element, body, pos, m, num)
+        return
     length, inertia = (num(getattr(body, f), f"{w}: {f}") for f in ("length", "inertia"))
     if length < 0 or inertia < 0:
         raise InputError(w, f"length and inertia must be >= 0, got {length:g} and {inertia:g}")
-    along, across = (num(v, f"{w}: com") for v in body.centre)
-    pos = tuple(np.add(origin, (along, 0, across)))
     floor = mu.point_inertia(m, length if length > 0 else L)
     mu.rigid_inertia(element, pos, m, max(inertia, floor))
+
+
+def _tensor(element, body: Link, pos, mass: float, num) -> None:
+    """A full inertia tensor (``Link.inertia``): MuJoCo's ``fullinertia`` of six
+    components, or ``diaginertia`` with the inertial's ``quat`` (``inertia_frame``),
+    checked at these parameters as the description's defaults are (``check_tensor``)."""
+    from .validate import check_tensor
+
+    w = f"body {body.name!r}: inertia"
+    values = tuple(num(v, w) for v in body.inertia)
+    check_tensor(w, values)
+    if len(values) == 6:
+        element.add("inertial", pos=pos, mass=mass, fullinertia=values)
+        return
+    element.add("inertial", pos=pos, mass=mass, diaginertia=values,
+                quat=tuple(float(x) for x in body.inertia_frame or (1, 0, 0, 0)))
 
 
 #: a link's rod is 0.02 of its length in radius, but no thicker than that of a link

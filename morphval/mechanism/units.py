@@ -16,7 +16,8 @@ from ..errors import InputError
 #: the kinds of value a description gives, by a unit of that dimension
 KINDS = {"length": "m", "mass": "kg", "inertia": "kg m^2", "angle": "rad",
          "acceleration": "m/s^2", "force": "N", "torque": "N m", "number": "",
-         "hinge damping": "N m s", "slide damping": "N s/m"}
+         "hinge damping": "N m s", "slide damping": "N s/m",
+         "hinge stiffness": "N m", "slide stiffness": "N/m"}
 
 
 @functools.lru_cache(maxsize=1)

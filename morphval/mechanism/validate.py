@@ -3,8 +3,12 @@ part at fault: names are unique identifiers that do not clash (parameters, bodie
 coordinates, actuators; a coordinate q and its rate q_d against the parameters);
 units are pint's, coherent SI; every value has its kind's dimension (pint evaluates
 the expression on the parameters' default quantities) and masses, lengths and
-inertias are >= 0 at the defaults; joints name known parents and children, give
-every body exactly one joint, and form a tree from the world listed depth first,
+inertias are >= 0 at the defaults (a full tensor positive definite with the
+triangle inequality, ``check_tensor``); joints name known parents and children, give
+every body a joint (several only hinges and slides, listed together, the later ones
+without ``at`` or ``zero``), an axis is three numbers not all zero, springs are
+stiffness >= 0 toward a springref of the coordinate's kind, a planar-only joint (roll,
+turntable) is not mixed with 3-D features, and the joints form a tree from the world listed depth first,
 which is MuJoCo's joint order and so the coordinates' order; a hinge does not
 turn a lone point mass about itself (it would move no mass). A turntable hangs
 from the world and carries a link; a roll's ball radius and circular track
@@ -78,6 +82,61 @@ def _pair(mech: Mechanism, value, where: str) -> None:
         quantity(mech, v, "length", where)
 
 
+def _vector(where: str, value, n: int) -> tuple:
+    """``n`` finite real numbers, not all zero (an axis, a quaternion)."""
+    if not (isinstance(value, (tuple, list)) and len(value) == n and all(
+            isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
+            for x in value)):
+        raise InputError(where, f"must be {n} finite numbers, got {value!r}")
+    if not any(value):
+        raise InputError(where, f"must be nonzero (it is normalized), got {tuple(value)!r}")
+    return tuple(float(x) for x in value)
+
+
+def principal_moments(values: tuple, frame: tuple | None = None) -> tuple:
+    """The principal moments of a tensor given as ``Link.inertia`` does (3 principal
+    moments, or 6 components Ixx, Iyy, Izz, Ixy, Ixz, Iyz), numbers."""
+    import numpy as np
+
+    if len(values) == 3:
+        return tuple(values)
+    xx, yy, zz, xy, xz, yz = values
+    return tuple(np.linalg.eigvalsh([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
+
+
+def check_tensor(where: str, values: tuple) -> None:
+    """A centroidal inertia tensor MuJoCo's compiler accepts: positive definite, its
+    principal moments A, B, C with A + B >= C (each pair against the third, exactly:
+    MuJoCo refuses an excess of 1e-15 relative, measured)."""
+    A, B, C = sorted(principal_moments(values))
+    if A <= 0:
+        raise InputError(where, f"must be positive definite, got principal moments "
+                         f"{A:.6g}, {B:.6g}, {C:.6g}")
+    if A + B < C:
+        raise InputError(where, f"its principal moments {A:.6g}, {B:.6g}, {C:.6g} break the "
+                         "triangle inequality A + B >= C that a rigid body's obey")
+
+
+def _inertia(mech: Mechanism, b: Link, w: str) -> None:
+    """A link's ``inertia`` (one number, 3 principal moments or 6 components) and
+    ``inertia_frame`` (a quaternion, with principal moments only)."""
+    if not isinstance(b.inertia, (tuple, list)):
+        if b.inertia_frame is not None:
+            raise InputError(f"{w}: inertia_frame", "applies to principal moments, "
+                             "inertia=(Ixx, Iyy, Izz); this inertia is one isotropic number")
+        return
+    if len(b.inertia) not in (3, 6):
+        raise InputError(f"{w}: inertia", "must be one number, 3 principal moments (Ixx, Iyy, "
+                         f"Izz) or 6 components (Ixx, Iyy, Izz, Ixy, Ixz, Iyz), got {b.inertia!r}")
+    if b.inertia_frame is not None:
+        if len(b.inertia) != 3:
+            raise InputError(f"{w}: inertia_frame", "applies to principal moments, inertia=(Ixx, "
+                             "Iyy, Izz); six components are already in the body's frame")
+        _vector(f"{w}: inertia_frame", b.inertia_frame, 4)
+    values = tuple(quantity(mech, v, "inertia", f"{w}: inertia")[1] for v in b.inertia)
+    check_tensor(f"{w}: inertia", values)
+
+
 def _name(where: str, name) -> str:
     if not isinstance(name, str) or not name.isidentifier() or keyword.iskeyword(name):
         raise InputError(where, f"name must be a Python identifier, got {name!r}")
@@ -117,7 +176,8 @@ def validate(mech: Mechanism) -> None:
         w = f"{m}: body {b.name!r}"
         if _name(w, b.name) == WORLD:
             raise InputError(w, f"{WORLD!r} is the fixed frame, not a body")
-        kinds = ({"length": "length", "mass": "mass", "inertia": "inertia"}
+        tensor = isinstance(b, Link) and isinstance(b.inertia, (tuple, list))
+        kinds = ({"length": "length", "mass": "mass"} | ({} if tensor else {"inertia": "inertia"})
                  if isinstance(b, Link) else {"mass": "mass"})
         for f, kind in kinds.items():
             _, v = quantity(mech, getattr(b, f), kind, f"{w}: {f}")
@@ -125,6 +185,7 @@ def validate(mech: Mechanism) -> None:
                 raise InputError(f"{w}: {f}", f"must be >= 0, got {v:g} at the defaults")
         if isinstance(b, Link):
             _pair(mech, b.com, f"{w}: com")
+            _inertia(mech, b, w)
     _unique(f"{m}: bodies", [b.name for b in mech.bodies])
     _joints(mech, m)
     for a in mech.actuators:
@@ -155,13 +216,16 @@ def _joints(mech: Mechanism, m: str) -> None:
         choice(f"{w}: parent", j.parent, [WORLD] + bodies)
         choice(f"{w}: child", j.child, bodies)
         if j.child in children:
-            raise InputError(w, f"body {j.child!r} already hangs from joint {children[j.child]!r}; "
-                             "each body has exactly one joint")
+            _later(mech, j, children[j.child], w)
         children[j.child] = c
         _KIND[type(j)](mech, j, w)
         turns = isinstance(j, (Hinge, Turntable)) or (isinstance(j, Roll) and not j.straight)
-        for f, kind in (("damping", "hinge damping" if turns else "slide damping"),
-                        ("armature", "inertia" if turns else "mass")):
+        passive = (("damping", "hinge damping" if turns else "slide damping"),
+                   ("armature", "inertia" if turns else "mass"))
+        if isinstance(j, (Hinge, Slide)):
+            passive += (("stiffness", "hinge stiffness" if turns else "slide stiffness"),)
+            quantity(mech, j.springref, "angle" if turns else "length", f"{w}: springref")
+        for f, kind in passive:
             _, v = quantity(mech, getattr(j, f), kind, f"{w}: {f}")
             if v < 0:
                 raise InputError(f"{w}: {f}", f"must be >= 0, got {v:g} at the defaults")
@@ -175,6 +239,53 @@ def _joints(mech: Mechanism, m: str) -> None:
         raise InputError(f"{m}: body {loose[0]!r}", "no joint joins it to a parent")
     _tree(mech, m)
     _rolling_last(mech, m)
+    planar_only = [j for j in mech.joints if isinstance(j, (Roll, Turntable))]
+    if mech.spatial and planar_only:
+        raise InputError(f"{m}: joint {planar_only[0].coordinate!r}",
+                         f"a {type(planar_only[0]).__name__} lives in a plane and cannot join a "
+                         "description with 3-D features (an axis, a body with several joints, a "
+                         "full inertia tensor)")
+
+
+def _later(mech: Mechanism, j, first: str, w: str) -> None:
+    """A body's later joint (``description``: several joints): a hinge or slide right
+    after the body's previous joint, from the same parent, without ``at`` or ``zero``."""
+    previous = mech.joints[mech.joints.index(j) - 1]
+    earlier = mech.joints_of(j.child)[0]
+    if not isinstance(j, (Hinge, Slide)) or not isinstance(earlier, (Hinge, Slide)):
+        raise InputError(w, f"body {j.child!r} already hangs from joint {first!r}; only hinges "
+                         "and slides may share a body")
+    if previous.child != j.child:
+        raise InputError(w, f"the joints of body {j.child!r} must be listed one after the "
+                         f"other (MuJoCo's order within the body); joint "
+                         f"{previous.coordinate!r} comes between")
+    if j.parent != earlier.parent:
+        raise InputError(f"{w}: parent", f"body {j.child!r} hangs from {earlier.parent!r} by "
+                         f"joint {earlier.coordinate!r}, got {j.parent!r}")
+    if j.at is not None or getattr(j, "zero", 0.0) != 0.0:
+        raise InputError(w, f"a body's later joint turns it about its origin: at and zero "
+                         f"belong to its first joint, {earlier.coordinate!r}")
+    for k in mech.joints_of(j.child)[:mech.joints_of(j.child).index(j)]:
+        if type(k) is type(j) and _parallel(mech, j, k):
+            raise InputError(f"{w}: axis", f"is parallel to joint {k.coordinate!r}'s on the "
+                             f"same body: the two {type(j).__name__.lower()}s move it alike "
+                             "(a singular mass matrix)")
+
+
+def _parallel(mech: Mechanism, j, k) -> bool:
+    """Whether two joints' axes (stated, or the planar ones at the defaults) are parallel."""
+    import numpy as np
+
+    def axis(joint):
+        if joint.axis is not None:
+            return np.array(joint.axis, float)
+        if isinstance(joint, Hinge):
+            return np.array([0.0, -1.0, 0.0])
+        d = quantity(mech, joint.direction, "angle", "direction")[1]
+        return np.array([math.cos(d), 0.0, math.sin(d)])
+
+    a, b = axis(j), axis(k)
+    return bool(np.linalg.norm(np.cross(a, b)) <= 1e-12 * np.linalg.norm(a) * np.linalg.norm(b))
 
 
 def _hinge(mech: Mechanism, j: Hinge, w: str) -> None:
@@ -185,12 +296,18 @@ def _hinge(mech: Mechanism, j: Hinge, w: str) -> None:
     quantity(mech, j.zero, "angle", f"{w}: zero")
     if j.at is not None:
         _pair(mech, j.at, f"{w}: at")
+    if j.axis is not None:
+        _vector(f"{w}: axis", j.axis, 3)
 
 
 def _slide(mech: Mechanism, j: Slide, w: str) -> None:
     quantity(mech, j.direction, "angle", f"{w}: direction")
     if j.at is not None:
         _pair(mech, j.at, f"{w}: at")
+    if j.axis is not None:
+        _vector(f"{w}: axis", j.axis, 3)
+        if j.direction != 0.0:
+            raise InputError(w, "give a direction (in the plane) or an axis, not both")
 
 
 def _positive(mech: Mechanism, value, where: str) -> float:
@@ -258,13 +375,14 @@ def _tree(mech: Mechanism, m: str) -> None:
     order, stack = [], [WORLD]
     kids = {}
     for j in mech.joints:
-        kids.setdefault(j.parent, []).append(j)
+        if mech.parent_joint(j.child) is j:  # a body's first joint places it
+            kids.setdefault(j.parent, []).append(j)
     while stack:
         body = stack.pop()
         for j in reversed(kids.get(body, [])):
             stack.append(j.child)
         if body != WORLD:
-            order.append(next(j.coordinate for j in mech.joints if j.child == body))
+            order += [j.coordinate for j in mech.joints_of(body)]
     if len(order) != len(mech.joints):
         missing = [j.coordinate for j in mech.joints if j.coordinate not in order]
         raise InputError(f"{m}: joint {missing[0]!r}", "is not connected to the world "
