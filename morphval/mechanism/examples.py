@@ -253,6 +253,154 @@ def cart_chain(n: int) -> Mechanism:
                      actuators=(Actuator("F", joint="x"),))
 
 
+
+
+# ---- in three dimensions (issue 18) -----------------------------------------
+#: the vertical, the axis a slewing jib or a rotary arm turns about (in the world's frame)
+VERTICAL = (0, 0, 1)
+#: a body's own x (along it: for a hinge on a jib or an arm, the radial axis) and y (the
+#: horizontal normal to it: the tangent of the jib's travel at its tip)
+ALONG, ACROSS = (1, 0, 0), (0, 1, 0)
+
+
+def _two_angles(parent: str, child: str, zero: str, **joint) -> tuple:
+    """A load or pendulum on two hinges at ``parent``'s origin or tip: theta about the
+    parent's x (for a jib or an arm, the radial axis: a swing along the tangent), then
+    psi about its y as theta turned it (a swing out along the radius): a spherical
+    pendulum in two angles, singular only at psi = +-pi/2 (gimbal lock, outside the
+    ranges)."""
+    return (Hinge("theta", parent, child, zero=zero, axis=ALONG, range=(-1.2, 1.2), **joint),
+            Hinge("psi", parent, child, axis=ACROSS, range=(-1.2, 1.2), **joint))
+
+
+def _crane_parameters(first: tuple) -> tuple:
+    return first + (Parameter("m_t", "kg", 0.22, doc="mass of the trolley"),
+                    Parameter("m_p", "kg", 0.14, doc="mass of the load"),
+                    Parameter("l", "m", 0.215, doc="length of the cable"), G)
+
+
+_TROLLEY_AND_LOAD = (PointMass("trolley", mass="m_t"),
+                     Link("load", length="l", mass="m_p", com="l"))
+
+#: A tower crane (no thesis counterpart): the jib slews about the vertical at phi (its
+#: mass m_j at radius R, where the trolley's track is centred), the trolley m_t runs r
+#: along it, and the load m_p hangs from it on a cable l as a spherical pendulum, theta
+#: about the jib's radial axis (a sway along the jib's travel) and psi as turned (a sway
+#: along the jib); the slewing torque tau and the trolley's force F. Defaults: the
+#: rotary pendulum's arm and bob (Appendix D.5), a trolley of half the arm's mass.
+TOWER_CRANE = Mechanism(
+    "tower_crane_described", title="tower crane, described",
+    parameters=_crane_parameters((Parameter("m_j", "kg", 0.44, doc="mass of the jib, at R"),
+                                  Parameter("R", "m", 1.0, doc="radius of the trolley's track"))),
+    bodies=(Link("jib", length="R", mass="m_j", com="R"),) + _TROLLEY_AND_LOAD,
+    joints=(Hinge("phi", "world", "jib", axis=VERTICAL),
+            Slide("r", "jib", "trolley", axis=ALONG, range=(-0.5, 0.5)))
+    + _two_angles("trolley", "load", "down"),
+    actuators=(Actuator("tau", joint="phi"), Actuator("F", joint="r")))
+
+#: A bridge crane (no thesis counterpart): the bridge m_c runs x along the world's y,
+#: the trolley m_t runs r along the world's x on it, the load hangs from the trolley as
+#: ``TOWER_CRANE``'s; the bridge's force u and the trolley's F. The limit of the tower
+#: crane as R grows (the jib's mass its bridge).
+BRIDGE_CRANE = Mechanism(
+    "bridge_crane_described", title="bridge crane, described",
+    parameters=_crane_parameters((Parameter("m_c", "kg", 0.44, doc="mass of the bridge"),)),
+    bodies=(PointMass("cart", mass="m_c"),) + _TROLLEY_AND_LOAD,
+    joints=(Slide("x", "world", "cart", axis=ACROSS),
+            Slide("r", "cart", "trolley", axis=ALONG, range=(-0.5, 0.5)))
+    + _two_angles("trolley", "load", "down"),
+    actuators=(Actuator("tau", joint="x"), Actuator("F", joint="r")))
+
+
+def _spherical(first: tuple, bodies: tuple, joints: tuple, actuator: str, name: str,
+               title: str, parent: str) -> Mechanism:
+    """A two-angle pendulum (a massless rod l with its bob m_p, each hinge damped by d_p)
+    hanging from ``parent``'s tip, after ``first`` parameters, ``bodies`` and ``joints``."""
+    return Mechanism(
+        name, title=title,
+        parameters=first + (Parameter("m_p", "kg", 0.14, doc="mass of the pendulum bob"),
+                            Parameter("l", "m", 0.215, doc="length of the pendulum"),
+                            Parameter("d_p", "N m s", 0.002,
+                                      doc="damping of each of the pendulum's hinges"), G),
+        bodies=bodies + (Link("pole", length="l", mass="m_p", com="l"),),
+        joints=joints + _two_angles(parent, "pole", "down", damping="d_p"),
+        actuators=(Actuator("tau", joint=actuator),))
+
+
+#: A rotary pendulum whose pendulum swings in two axes (no thesis counterpart): the
+#: rotary pendulum's arm (R, its mass m_a at the tip) turned by tau about the vertical at
+#: phi, and at its tip a spherical pendulum in two angles (``_two_angles``), hanging,
+#: each hinge damped. Defaults: the rotary pendulum's (Appendix D.5), a light damping.
+ROTARY_SPHERICAL_PENDULUM = _spherical(
+    (Parameter("m_a", "kg", 0.44, doc="mass of the arm, a point mass at its tip"),
+     Parameter("R", "m", 1.0, doc="radius of the arm")),
+    (Link("arm", length="R", mass="m_a", com="R"),), (Hinge("phi", "world", "arm", axis=VERTICAL),),
+    "phi", "rotary_spherical_pendulum_described", "rotary spherical pendulum, described", "arm")
+
+#: A cart carrying a spherical pendulum (no thesis counterpart): the cart m_c on a slide x
+#: along the world's y pushed by tau, the pendulum of ``ROTARY_SPHERICAL_PENDULUM`` on
+#: it; its limit as R grows.
+CART_SPHERICAL_PENDULUM = _spherical(
+    (Parameter("m_c", "kg", 0.44, doc="mass of the cart"),), (PointMass("cart", mass="m_c"),),
+    (Slide("x", "world", "cart", axis=ACROSS),), "x", "cart_spherical_pendulum_described",
+    "cart with a spherical pendulum, described", "cart")
+
+
+def _moments(s1: str, s2: str, s3: str) -> tuple:
+    """A body's centroidal principal moments about its x, y, z from its mass's second
+    moments s_i = sum m x_i^2 along them: (s2 + s3, s1 + s3, s1 + s2), so that any
+    nonnegative s_i give moments a rigid body can have (A + B >= C: MuJoCo's check)."""
+    return (f"{s2} + {s3}", f"{s1} + {s3}", f"{s1} + {s2}")
+
+
+def _furuta_pole(parent: str) -> tuple:
+    return (Link("pole", length="l", mass="m_p", com="l",
+                 inertia=_moments("S_p1", "S_p2", "S_p3")),), \
+        (Hinge("theta", parent, "pole", zero="up", sense="cw", axis=ALONG),)
+
+
+def _furuta_parameters(first: tuple) -> tuple:
+    return first + (
+        Parameter("m_p", "kg", 0.14, doc="mass of the pendulum"),
+        Parameter("l", "m", 0.215, doc="hinge to the pendulum's mass centre"),
+        Parameter("S_p1", "kg m^2", 1.0e-3, doc="pendulum's second moment along its length"),
+        Parameter("S_p2", "kg m^2", 2.0e-5, doc="pendulum's second moment along the "
+                                                "horizontal across its swing"),
+        Parameter("S_p3", "kg m^2", 1.0e-5, doc="pendulum's second moment along its swing"), G)
+
+
+#: The thesis's rotary pendulum (section 4.2) with full inertia tensors (a real Furuta
+#: pendulum, no thesis counterpart): the arm's mass m_a at radius R with its centroidal
+#: tensor, principal along the arm, from its mass's second moments (``_moments``: S_a1
+#: along its length, S_a2 along each axis across it), the pendulum's mass m_p at l from
+#: its hinge with its tensor principal along its own axes (S_p1 along its length, S_p2
+#: along the horizontal across its swing, the hinge's axis, S_p3 along the swing);
+#: theta from upright toward increasing phi, as the thesis's. Defaults: the thesis's
+#: masses and lengths (Appendix D.5), a slender arm and pendulum.
+FURUTA = Mechanism(
+    "furuta_described", title="rotary pendulum with full inertia tensors, described",
+    parameters=_furuta_parameters((
+        Parameter("m_a", "kg", 0.44, doc="mass of the arm, at R"),
+        Parameter("R", "m", 1.0, doc="radius of the arm"),
+        Parameter("S_a1", "kg m^2", 4.0e-3, doc="arm's second moment along its length"),
+        Parameter("S_a2", "kg m^2", 5.0e-5, doc="arm's second moment along each axis "
+                                                "across it"))),
+    bodies=(Link("arm", length="R", mass="m_a", com="R",
+                 inertia=_moments("S_a1", "S_a2", "S_a2")),) + _furuta_pole("arm")[0],
+    joints=(Hinge("phi", "world", "arm", axis=VERTICAL),) + _furuta_pole("arm")[1],
+    actuators=(Actuator("tau", joint="phi"),))
+
+#: A cart-pole whose pole is ``FURUTA``'s rigid pendulum, full tensor and all (no thesis
+#: counterpart): the cart m_c on a slide x along the world's y, the pendulum hinged on it;
+#: the limit of the Furuta pendulum as R grows.
+CART_FURUTA_POLE = Mechanism(
+    "cart_furuta_pole_described", title="cart-pole with a rigid pendulum, described",
+    parameters=_furuta_parameters((Parameter("m_c", "kg", 0.44, doc="mass of the cart"),)),
+    bodies=(PointMass("cart", mass="m_c"),) + _furuta_pole("cart")[0],
+    joints=(Slide("x", "world", "cart", axis=ACROSS),) + _furuta_pole("cart")[1],
+    actuators=(Actuator("tau", joint="x"),))
+
+
 #: every description of this module, by name (a thesis system's declares the system it
 #: ``restates``)
 EXAMPLES = {m.name: m for m in list(globals().values()) if isinstance(m, Mechanism)}

@@ -708,7 +708,6 @@ def _rightward(mech, parameter: str, coordinate: str, star) -> int:
     joint not a hinge (a turntable's arm: rho along the tip's travel as its angle grows)."""
     import sympy as sp
 
-    from .derive import frames
     from .description import Hinge
 
     joint = mech.joint(coordinate)
@@ -716,7 +715,7 @@ def _rightward(mech, parameter: str, coordinate: str, star) -> int:
     if point is None:
         return 1
     q, _ = coordinates(*mech.coordinates)
-    tip_x = frames(mech, q)[joint.child].point(*point).cartesian()[0]
+    tip_x = _world_point(mech, joint.child, point, q)[0]
     i = mech.coordinates.index(coordinate)
     at = {qj: (star if j == i else 0) for j, qj in enumerate(q)}
     v = sp.sympify(sp.diff(tip_x, q[i]).xreplace(at).xreplace(
@@ -806,21 +805,23 @@ def target_mechanism(mech, limit: Limit):
     q, _ = coordinates(*mech.coordinates)
     i = mech.coordinates.index(c.original)
     at_star = {qj: (c.star if j == i else 0) for j, qj in enumerate(q)}
-    if turntable:  # the arm's children swing in the plane whose X is the tip's travel
-        axis, direction = sp.Integer(0), sp.Integer(0) if c.sign > 0 else sp.pi
+    if mech.spatial:  # the slide along the lever point's travel, the children unturned
+        axis, slide = None, dict(axis=_tangent(mech, joint, point, q, at_star, c.sign))
+    elif turntable:  # the arm's children swing in the plane whose X is the tip's travel
+        axis, slide = sp.Integer(0), dict(direction="0" if c.sign > 0 else "pi")
     else:
         axis = frames(mech, q)[link.name][1].xreplace(at_star)
         sense = 1 if joint.sense == "ccw" else -1
-        direction = _wrap(axis + sense * sp.pi / 2 + (sp.pi if c.sign < 0 else 0))
+        slide = dict(direction=sp.sstr(_wrap(axis + sense * sp.pi / 2
+                                             + (sp.pi if c.sign < 0 else 0))))
     taken = set(mech.symbols()) | set(mech.coordinates) | {b.name for b in mech.bodies}
     x, cart_name = _free("x", taken), _free("cart", taken)
     joints = []
     for j in mech.joints:
         if j is joint:
-            joints.append(Slide(x, WORLD, cart_name, direction=sp.sstr(direction),
-                                at=getattr(joint, "at", None)))
+            joints.append(Slide(x, WORLD, cart_name, at=getattr(joint, "at", None), **slide))
         elif j.parent == link.name:
-            joints.append(_reattach(mech, j, point, cart_name, axis, turntable))
+            joints.append(_reattach(mech, j, (0, 0) if turntable else point, cart_name, axis))
         else:
             joints.append(j)
     bodies = tuple(PointMass(cart_name, sp.sstr(cart.mass)) if b is link else b for b in mech.bodies)
@@ -833,9 +834,52 @@ def target_mechanism(mech, limit: Limit):
                            f"({limit.family.name})")
 
 
-def _reattach(mech, j, point, cart: str, axis, turntable: bool = False):
-    """Joint ``j`` (at the lever ``point``, ``lever_point``; under a turntable the origin of
-    the plane its arm offers) moved onto the cart, its angle turned by ``axis``."""
+def _tangent(mech, joint, point, q, at_star, sign) -> tuple:
+    """The unit direction (in the world) in which the lever ``point`` of the spatial hinge
+    ``joint`` travels as its angle grows at q*, times ``sign``; an InputError where it
+    depends on the parameters or the lever's frame at q* is not the world's (its
+    children would need their axes turned)."""
+    import sympy as sp
+
+    from .description import WORLD
+    from .spatial import frames
+
+    i = mech.coordinates.index(joint.coordinate)
+    w = f"mechanism {mech.name!r}: joint {joint.coordinate!r}"
+    placed = frames(mech, q)
+    world = placed[WORLD][0]
+    turned = placed[joint.child][0].dcm(world).xreplace(at_star).applyfunc(sp.simplify)
+    if turned != sp.eye(3):
+        raise InputError(w, f"the lever's frame at q* = {sp.sstr(at_star[q[i]])} must be the "
+                            "world's for its children to ride on the cart unturned")
+    r = _world_point(mech, joint.child, point, q)
+    v = sp.Matrix([sp.diff(x, q[i]) for x in r]).xreplace(at_star)
+    unit = (sign * v / sp.sqrt(v.dot(v))).applyfunc(sp.simplify)
+    if unit.free_symbols:
+        raise InputError(w, f"the lever's travel {sp.sstr(list(unit))} depends on the parameters")
+    return tuple(unit)
+
+
+def _world_point(mech, body: str, point, q) -> list:
+    """[x, y, z] in the world of the point (along, across) of ``body``'s frame."""
+    if not mech.spatial:
+        from .derive import frames
+
+        return frames(mech, q)[body].point(*point).cartesian()
+    from .description import WORLD
+    from .spatial import frames
+
+    placed = frames(mech, q)
+    world, origin = placed[WORLD]
+    frame, at = placed[body]
+    r = at.locatenew("lever", point[0] * frame.x + point[1] * frame.z).pos_from(origin)
+    return list(r.to_matrix(world))
+
+
+def _reattach(mech, j, point, cart: str, axis):
+    """Joint ``j`` (at the lever ``point``: ``lever_point``, under a turntable the origin of
+    the plane its arm offers) moved onto the cart, its angle turned by the planar ``axis``
+    (None: a spatial lever, whose frame at q* is the world's, turns nothing)."""
     import sympy as sp
 
     from .description import Hinge, Slide
@@ -844,10 +888,11 @@ def _reattach(mech, j, point, cart: str, axis, turntable: bool = False):
     if type(j) not in (Hinge, Slide):
         raise InputError(w, f"a {type(j).__name__} on the grown link is not handled")
     along, across = (mech.expression(v) for v in mech.attach(j))
-    tip = (0, 0) if turntable else point
-    if sp.simplify(along - tip[0]) != 0 or sp.simplify(across - tip[1]) != 0:
-        raise InputError(w, f"must hang at the lever's end ({sp.sstr(tip[0])}, "
-                            f"{sp.sstr(tip[1])}) of {j.parent!r} to ride on the cart")
+    if sp.simplify(along - point[0]) != 0 or sp.simplify(across - point[1]) != 0:
+        raise InputError(w, f"must hang at the lever's end ({sp.sstr(point[0])}, "
+                            f"{sp.sstr(point[1])}) of {j.parent!r} to ride on the cart")
+    if axis is None:
+        return dataclasses.replace(j, parent=cart, at=None)
     if type(j) is Hinge:
         return dataclasses.replace(j, parent=cart, at=None,
                                    zero=sp.sstr(axis + mech.expression(j.zero)))

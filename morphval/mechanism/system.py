@@ -38,7 +38,7 @@ import numpy as np
 from ..errors import InputError
 from ..systems.base import Framing, GrowthFamily, Params, System, param, sympy_backend
 from . import mjcf as mjcf_mod
-from .description import Link, Mechanism, Slide
+from .description import WORLD, Hinge, Link, Mechanism, Slide
 
 #: the name of a target's cart-mass parameter (one per morphed hinge)
 CART_MASS = "m_c"
@@ -371,7 +371,9 @@ def _framing(mech: Mechanism, grown: str | None) -> Framing:
     follows the bob, and keeps the fixed pivot in view where it is near; under a turntable
     the view turns with the arm and looks along it, and the hub, the far end of the arm, is
     not kept in view (the thesis rotary pendulum's framing: keeping it framed a 100 l1 arm's
-    pendulum ~90 px off the centre its target's panel puts the cart's)."""
+    pendulum ~90 px off the centre its target's panel puts the cart's); so under a hinge
+    about the vertical (a slewing jib). A spatial mechanism's load swings in two axes:
+    the view is oblique (``Framing.spatial``) and nothing is drawn nearer."""
     from .description import Turntable
 
     levers = [j.child for j in mech.joints if _lever(mech, j, grown)]
@@ -381,14 +383,23 @@ def _framing(mech: Mechanism, grown: str | None) -> Framing:
             below.add(j.child)
             carried.append(j.child)
     names = carried or [b.name for b in mech.bodies]
-    rotary = any(isinstance(j, Turntable) for j in mech.joints)
+    rotary = any(isinstance(j, Turntable) or _slewing(mech, j) for j in mech.joints)
     # the joint the carried bodies hang from (the lever's tip): the moving parts' extent
     # starts there (``output.camera.FILL``), and under a turntable the view turns with it
     tip = (("body", names[0]),)
+    front = () if mech.spatial else tuple(f"{n}_com" for n in names) \
+        + tuple(f"{n}_rod" for n in names if _has_rod(mech, n))
     return Framing(moving=tip + tuple(("geom", f"{n}_com") for n in names),
                    anchors=() if rotary else ((0.0, 0.0, 0.0),), rotary=rotary,
-                   front=tuple(f"{n}_com" for n in names)
-                   + tuple(f"{n}_rod" for n in names if _has_rod(mech, n)))
+                   front=front, spatial=mech.spatial)
+
+
+def _slewing(mech: Mechanism, j) -> bool:
+    """Whether ``j`` is a hinge on the world about the vertical (a spatial turntable: a
+    slewing jib, a rotary arm)."""
+    axis = getattr(j, "axis", None)
+    return j.parent == WORLD and isinstance(j, Hinge) and axis is not None \
+        and all(mech.expression(a) == 0 for a in axis[:2])
 
 
 def _has_rod(mech: Mechanism, name: str) -> bool:
