@@ -93,3 +93,127 @@ def test_a_spatial_framing_shows_both_sway_axes(rotary):
         else:
             assert least < 0.5 or apart < 40.0, (least, apart)
         view.close()
+
+
+# ---- the three spatial morphs -------------------------------------------------
+from morphval import systems as S  # noqa: E402
+from morphval.mechanism import examples  # noqa: E402
+from morphval.mechanism.system import CART_MASS, _limit  # noqa: E402
+
+#: the cart each lever leaves, by hand: the jib's and the arm's mass sits at R and rides
+#: along the tangent whole; the trolley and the load ride on it
+SPATIAL = {"tower_crane": "m_j", "rotary_spherical_pendulum": "m_a", "furuta": "m_a"}
+
+
+def _target_is_generated(name):
+    """``limit.target_mechanism`` of the limit derives the M, C q' + G, B of the stated
+    target with its cart mass the limit's."""
+    cls = S.lookup(name)
+    lim = _limit(cls, "fixed")
+    assert lim.morphs and lim.order == cls().growth_family("fixed").expected_order
+    assert [sp.sstr(c.mass) for c in lim.cart_masses] == [SPATIAL[name]]
+    generated = derive(limit.target_mechanism(cls.mechanism, lim))
+    stated = derive(cls.target.mechanism)
+    symbols = {str(s): s for s in generated.T.free_symbols | generated.V.free_symbols}
+    swap = {s: symbols.get(str(s), s) for s in stated.T.free_symbols | stated.V.free_symbols}
+    swap.update(dict(zip(stated.q, generated.q)) | dict(zip(stated.qd, generated.qd)))
+    swap[next(s for s in swap if str(s) == CART_MASS)] = symbols[SPATIAL[name]]
+    for part in ("mass_matrix", "bias", "B"):
+        assert dv.is_zero(getattr(stated, part).xreplace(swap) - getattr(generated, part)), part
+    return lim
+
+
+def test_tower_crane_becomes_a_bridge_crane_with_order_1():
+    """The slewing path straightens: the generated target is the stated bridge crane (a
+    slide along the jib's tangent, +y at phi* = 0, carrying the jib's mass, the trolley's
+    track across it along x, the load on its two hinges); the order is 1, not the rotary
+    pendulum's 2, from the trolley's (R + r)^2 = R^2 (1 + r/R)^2."""
+    lim = _target_is_generated("tower_crane")
+    assert lim.order == 1 and lim.star == {"phi": 0}
+    target = limit.target_mechanism(S.lookup("tower_crane").mechanism, lim)
+    assert [(j.coordinate, j.parent) for j in target.joints] == [
+        ("x", "world"), ("r", "cart"), ("theta", "trolley"), ("psi", "trolley")]
+    assert target.joints[0].axis == (0, 1, 0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["rotary_spherical_pendulum", "furuta"])
+def test_spatial_pendulums_become_their_stated_carts(name):
+    _target_is_generated(name)
+
+
+def _furuta_with(inertia):
+    """``examples.FURUTA`` with the pendulum's inertia ``inertia`` (six components)."""
+    import dataclasses
+
+    mech = examples.FURUTA
+    extra = (Parameter("J_pxz", "kg m^2", 1.0e-4, doc="product of inertia"),)
+    bodies = tuple(dataclasses.replace(b, inertia=inertia) if b.name == "pole" else b
+                   for b in mech.bodies)
+    return dataclasses.replace(mech, name="furuta_product", parameters=mech.parameters + extra,
+                               bodies=bodies)
+
+
+@pytest.mark.slow
+def test_a_product_of_inertia_of_the_pendulums_length_and_hinge_drops_the_order_to_1():
+    """The Furuta pendulum's order 2 rests on its pendulum being principal about the hinge
+    (symmetric about its swing plane): a product J_pxz of its length (x) and its hinge's
+    axis (z in its own frame) couples phi' theta' in T as J_pxz cos(theta), which in rho
+    is of order epsilon; the limit is the same cart-pole."""
+    mech = _furuta_with(("S_p2 + S_p3", "S_p1 + S_p3", "S_p1 + S_p2", 0, "J_pxz", 0))
+    lim = limit.morph_mechanism(mech, limit.Family.hold("R"), ("l", "m_p", "g"))
+    assert lim.morphs and lim.order == 1
+    principal = _limit(S.lookup("furuta"), "fixed")
+    assert dv.is_zero(lim.mass_matrix - principal.mass_matrix)
+
+
+@pytest.mark.slow
+def test_the_upright_rotary_spherical_pendulum_has_no_lqr():
+    """Why it hangs: upright, the one arm torque reaches (phi, theta) but not the radial fall
+    psi at first order, so the linearization's controllability rank is 4 of 6 with psi's
+    unstable pair outside it (hanging, d_p damps that pair: stabilizable)."""
+    import dataclasses
+
+    from controllers.lqr import _rank, linearize
+
+    mech = examples.ROTARY_SPHERICAL_PENDULUM
+    joints = tuple(dataclasses.replace(j, zero="up") if j.coordinate == "theta" else j
+                   for j in mech.joints)
+    upright = described(dataclasses.replace(mech, name="upright", joints=joints),
+                        reference_length="l", reference_mass="m_p", module=__name__)
+    for system, stabilizable in ((upright(), False), (S.get("rotary_spherical_pendulum"), True)):
+        A, B = linearize(system, "full")
+        assert _rank(A, B) == 4
+        assert _stabilizable(A, B) is stabilizable
+
+
+def _stabilizable(A, B) -> bool:
+    """The Popov-Belevitch-Hautus test: rank [A - lambda I, B] = n at every eigenvalue
+    lambda of A with Re lambda >= 0 (to 1e-9)."""
+    n = len(A)
+    return all(np.linalg.matrix_rank(np.hstack([A - lam * np.eye(n), B])) == n
+               for lam in np.linalg.eigvals(A) if lam.real >= -1e-9)
+
+
+def test_spatial_systems_are_framed_in_three_dimensions():
+    """The cranes and the pendulums on a slewing arm get the oblique camera and, under the
+    vertical hinge, the view that turns with the arm; no geom is shifted toward a camera
+    that no longer looks along the plane's normal."""
+    for name in ("tower_crane", "rotary_spherical_pendulum", "furuta"):
+        framing = S.lookup(name).framing
+        assert framing.spatial and framing.rotary and framing.front == (), name
+    assert S.lookup("bridge_crane").framing.spatial and not S.lookup("bridge_crane").framing.rotary
+    assert not S.lookup("rotary_double_pendulum").framing.spatial
+
+
+def test_a_damped_unforced_run_is_not_called_inaccurate():
+    """The energy monitor of an unforced run: with joint dampers the energy may only fall
+    (they take q'^T D q' >= 0), so only a gain is drift. Before, the damped spherical
+    pendulum's run was invalid within 0.2 t/gamma (drift 0.00101 > 1e-3), in both
+    engines, for losing what its dampers took."""
+    from morphval.sim.simulate import simulate
+
+    for engine in ("analytic", "mujoco"):
+        run = simulate(S.get("cart_spherical_pendulum"), form="dimensionless", engine=engine,
+                       q0=[1.0, 0.1, 0.1], duration=2.0)
+        assert run.status == "ok", (engine, run.cause)

@@ -320,7 +320,7 @@ def _spherical(first: tuple, bodies: tuple, joints: tuple, actuator: str, name: 
         name, title=title,
         parameters=first + (Parameter("m_p", "kg", 0.14, doc="mass of the pendulum bob"),
                             Parameter("l", "m", 0.215, doc="length of the pendulum"),
-                            Parameter("d_p", "N m s", 0.002,
+                            Parameter("d_p", "N m s", 0.01,
                                       doc="damping of each of the pendulum's hinges"), G),
         bodies=bodies + (Link("pole", length="l", mass="m_p", com="l"),),
         joints=joints + _two_angles(parent, "pole", "down", damping="d_p"),

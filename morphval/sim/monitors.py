@@ -229,7 +229,10 @@ class _Energy:
     swinging an angle theta about its bottom, its energy m g l theta^2 / 2). Without the
     floor a run from rest of a first-order integrator (Euler, implicit) failed at its
     first step: after one step its energy error is a third of the little energy it has
-    moved, whatever the timestep; against the floor it is (h / tau)^2 of it."""
+    moved, whatever the timestep; against the floor it is (h / tau)^2 of it. A model with
+    joint dampers may only lose energy (they take q'^T D q' >= 0), so there the drift is
+    the energy gained, T + V - E0 where positive (a damped pendulum's run was called
+    inaccurate for losing what its dampers take)."""
 
     def __init__(self, system, model, J):
         from ..systems import mjcf_util as mu
@@ -243,6 +246,7 @@ class _Energy:
         self.E0 = None
         self.floor = 0.0
         self.T_max, self.V_lo, self.V_hi = 0.0, math.inf, -math.inf
+        self.damped = bool(np.any(self.model.dof_damping > 0))
 
     def drift(self, q, qd) -> float:
         d = self.data
@@ -256,7 +260,8 @@ class _Energy:
         scale = max(self.T_max + (self.V_hi - self.V_lo), self.floor)
         if scale <= 1e-12 * (abs(self.E0) + 1e-300):
             return 0.0  # at rest at an equilibrium: nothing to drift
-        return abs(T + V - self.E0) / scale
+        gained = T + V - self.E0
+        return (max(gained, 0.0) if self.damped else abs(gained)) / scale
 
     def _floor(self, q) -> float:
         """tau^2 G^T M^-1 G / 2 at the configuration q (class docstring); 0 for a system

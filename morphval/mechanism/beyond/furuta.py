@@ -22,11 +22,12 @@ from ..system import described, growth
 
 CartFurutaPole = described(examples.CART_FURUTA_POLE, name="cart_furuta_pole",
                            title="cart-pole with a rigid pendulum", section="7.2.6",
-                           reference_length="l", reference_mass="m_p")
+                           reference_length="l", reference_mass="m_p",
+                           default_controller="lqr")
 
 Furuta = described(
     examples.FURUTA, name="furuta", title="rotary pendulum with full inertia tensors",
     section="7.2.6", reference_length="l", reference_mass="m_p", grow="R",
     families=(growth("fixed", "R", "R grows, every other parameter held", 2),),
-    target=CartFurutaPole)
+    target=CartFurutaPole, default_controller="lqr")
 FurutaParams, CartFurutaPoleParams = Furuta.Params, CartFurutaPole.Params
