@@ -280,7 +280,7 @@ def cmd_derive(args) -> int:
 
     if (args.system is None) == (args.mjcf is None):
         raise BadInput("derive: give one SYSTEM or --mjcf FILE")
-    source = from_mjcf.read(args.mjcf) if args.mjcf else S.lookup(args.system)
+    source = from_mjcf.describe(args.mjcf) if args.mjcf else S.lookup(args.system)
     rules = {}
     for item in args.rule or []:
         name, sep, expr = item.partition("=")

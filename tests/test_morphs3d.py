@@ -217,3 +217,77 @@ def test_a_damped_unforced_run_is_not_called_inaccurate():
         run = simulate(S.get("cart_spherical_pendulum"), form="dimensionless", engine=engine,
                        q0=[1.0, 0.1, 0.1], duration=2.0)
         assert run.status == "ok", (engine, run.cause)
+
+
+# ---- a spatial MJCF file read and grown ----------------------------------------------
+MODELS = __import__("os").path.join(__import__("os").path.dirname(__file__), "..", "models")
+
+
+def test_a_spatial_file_reads_into_a_description_with_the_files_mass_matrix(rng):
+    """The tower crane's MJCF (its hinges about three axes, the load's body on two
+    hinges) is refused by the planar reader and read in 3-D: the model rebuilt from that
+    description has the file's mass matrix at random states (to 1e-12 relative: the
+    point masses' 1e-13 inertia floor, read as 0, is rebuilt)."""
+    import os
+
+    import mujoco
+
+    from morphval.errors import InputError
+    from morphval.mechanism import from_mjcf, mjcf
+    from morphval.systems import mjcf_util as mu
+
+    path = os.path.join(MODELS, "tower_crane.xml")
+    with pytest.raises(InputError):
+        from_mjcf.read(path)
+    mech = from_mjcf.describe(path)
+    assert mech.spatial and mech.coordinates == ("phi", "r", "theta", "psi")
+    assert [j.parent for j in mech.joints] == ["world", "jib", "trolley", "trolley"]
+    file = mujoco.MjModel.from_xml_path(path)
+    rebuilt = mu.compile_model(mjcf.build(mech, {p.name: p.default for p in mech.parameters}))
+    for _ in range(10):
+        q = rng.uniform(-1, 1, 4)
+        M = []
+        for model in (file, rebuilt):
+            data = mujoco.MjData(model)
+            data.qpos[:] = q
+            mujoco.mj_forward(model, data)
+            full = np.zeros((model.nv, model.nv))
+            mujoco.mj_fullM(model, data, full)
+            M.append(full)
+        assert np.max(np.abs(M[0] - M[1])) <= 1e-12 * np.max(np.abs(M[0]))
+
+
+def test_derive_grows_a_body_offset_of_a_spatial_file(capsys):
+    """``derive --mjcf tower_crane.xml --grow L_trolley``: the trolley's offset on the jib
+    grows, the jib's hinge about the vertical is the lever, and the proposed target is
+    the bridge crane (a slide along +y carrying the trolley's slide and the load), order
+    1; the jib's mass centre, held where it is, leaves no cart."""
+    import json
+    import os
+
+    from morphval.cli import main
+
+    code = main(["derive", "--mjcf", os.path.join(MODELS, "tower_crane.xml"),
+                 "--grow", "L_trolley", "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 0 and doc["morphs"] and doc["order"] == 1
+    assert [c["mass"] for c in doc["cart_masses"]] == ["0"]
+    joints = doc["target"]["description"]["joints"]
+    assert [(j["type"], j["parent"]) for j in joints] == [
+        ("Slide", "world"), ("Slide", "cart"), ("Hinge", "trolley"), ("Hinge", "trolley")]
+    assert joints[0]["axis"] == [0, 1, 0]
+
+
+def test_a_spatial_file_off_the_descriptions_reach_is_one_line(tmp_path, capsys):
+    """A body offset out of its parent's x-z plane has no spatial description: exit 2,
+    one line naming the body and both readers' reasons."""
+    from morphval.cli import main
+
+    path = tmp_path / "off.xml"
+    path.write_text('<mujoco><worldbody><body name="a"><joint name="q1" axis="0 0 1"/>'
+                    '<geom size="0.1" mass="1"/><body name="b" pos="1 0.5 0">'
+                    '<joint name="q2" axis="1 0 0"/><geom size="0.1" mass="1"/></body></body>'
+                    '</worldbody></mujoco>')
+    assert main(["derive", "--mjcf", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "read in 3-D: body 'b'" in err and "x-z plane" in err

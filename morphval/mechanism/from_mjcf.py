@@ -161,6 +161,22 @@ def read(source, name: str | None = None) -> Mechanism:
     return _Reader(model).mechanism(name)
 
 
+def describe(source, name: str | None = None) -> Mechanism:
+    """The description of an MJCF file (a path or a compiled model): the planar one
+    (``read``), else, where the planar reader refuses it, the spatial one
+    (``from_mjcf3d.read``); an InputError with both reasons where neither reads it."""
+    from . import from_mjcf3d
+
+    model = _compile(source)
+    try:
+        return read(model, name)
+    except InputError as planar:
+        try:
+            return from_mjcf3d.read(model, name)
+        except InputError as spatial:
+            raise InputError(planar.name, f"{planar.message}; read in 3-D: {spatial}") from None
+
+
 def file_system(path) -> type:
     """``as_system(read(path))`` whose ``mjcf`` is the file itself at the file's
     parameter values, the regenerated model at any others (module docstring)."""

@@ -857,7 +857,7 @@ def _tangent(mech, joint, point, q, at_star, sign) -> tuple:
     unit = (sign * v / sp.sqrt(v.dot(v))).applyfunc(sp.simplify)
     if unit.free_symbols:
         raise InputError(w, f"the lever's travel {sp.sstr(list(unit))} depends on the parameters")
-    return tuple(unit)
+    return tuple(int(x) if x.is_Integer else float(x) for x in unit)
 
 
 def _world_point(mech, body: str, point, q) -> list:
