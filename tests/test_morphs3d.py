@@ -70,7 +70,7 @@ def test_a_spatial_framing_shows_both_sway_axes(rotary):
     """Face on (the planar view) a sway along the line of sight does not move the load on
     screen; a spatial framing's oblique view moves it by at least half its length for a
     sway along either horizontal axis, in screen directions at least 40 degrees apart
-    (measured: 0.70 and 0.87 of the sway, 55 degrees)."""
+    (measured: 0.88 and 0.58 of the sway, 42 degrees)."""
     import dataclasses
 
     from morphval import systems as S

@@ -44,9 +44,13 @@ def red_mask(img):
 START = {"ball_arc": ([0.05, 2.0], [0.0, 0.0]), "rotary_pendulum": ([0.0, 0.4], [0.0, 0.0]),
          "pendubot": ([0.0, 0.4], [0.0, 0.0]), "two_link": ([0.0, 0.4], [0.0, 0.0]),
          "acrobot": ([0.0, 0.4], [0.0, 0.0]), "three_link": ([0.0, 0.3, 0.1], [0.0] * 3),
-         "rotary_double_pendulum": ([0.0, 0.3, 0.1], [0.0] * 3)}
+         "rotary_double_pendulum": ([0.0, 0.3, 0.1], [0.0] * 3),
+         "tower_crane": ([0.0, 0.0, 0.4, 0.3], [0.0] * 4),
+         "rotary_spherical_pendulum": ([0.0, 0.4, 0.3], [0.0] * 3),
+         "furuta": ([0.0, 0.4], [0.0, 0.0])}
 MOVING = {"ball_arc": "ball", "rotary_pendulum": "bob", "pendubot": "bob", "two_link": "bob",
-          "acrobot": "link2_com", "three_link": "link3_com", "rotary_double_pendulum": "pole2_com"}
+          "acrobot": "link2_com", "three_link": "link3_com", "rotary_double_pendulum": "pole2_com",
+          "tower_crane": "load_com", "rotary_spherical_pendulum": "pole_com", "furuta": "pole_com"}
 
 
 def assert_moving_part_framed(view, name, q, qd):

@@ -5,11 +5,11 @@ X-Y plane face on: MuJoCo's x-z plane seen along +y (azimuth 90, elevation 0)
 for the planar systems; for the rotary pendulum, the pendulum's swing plane
 seen from outside the arm's circle, 20 degrees off the arm's line so that the
 arm does not hide behind the pendulum. A load that swings in two axes (a
-spatial framing: the cranes, the two-axis pendulums) is seen 35 degrees off
-either and 30 degrees from above, where a sway along each horizontal axis
-moves it on screen by at least half its length, the two in directions 40
-degrees or more apart (``sway_view``); face on, a sway along the line of sight
-would not show at all. What is kept in view is a short list of
+spatial framing: the cranes, the two-axis pendulums) is seen 30 degrees off
+either and 20 degrees from above (the sky still in the image's top rows), where
+a sway along each horizontal axis moves it on screen by 0.88 and 0.58 of its
+length, in directions 42 degrees apart (``sway_view``); face on, a sway along
+the line of sight would not show at all. What is kept in view is a short list of
 world points per system (the system's ``framing``): the moving parts (ball; cart and bob;
 arm tip and bob; elbow and bob) and, where it is near, the fixed pivot.
 Everything is sized by the system's reference length (ball radius R_o,
@@ -95,7 +95,7 @@ ROTARY_ELEVATION = -5.0
 #: (off the arm's line under an arm), degrees, and looking this far down, so that a sway
 #: along either horizontal axis moves the load on screen, in directions apart
 #: (``sway_view``: along the view's axis, face on, it would not move at all)
-SPATIAL_AZIMUTH_OFFSET, SPATIAL_ELEVATION = 35.0, -30.0
+SPATIAL_AZIMUTH_OFFSET, SPATIAL_ELEVATION = 30.0, -20.0
 #: a fixed azimuth while the arm's angle stays within this of its mean, degrees
 ROTARY_FIXED_SPREAD = 45.0
 #: the view holds the points' box times MARGIN, plus PAD reference lengths
