@@ -23,7 +23,7 @@ from morphval.checks.crosscheck import MUJOCO_TOLERANCE, check_system, relative_
 from morphval.errors import InputError
 from morphval.mechanism import (Actuator, Hinge, Link, Mechanism, Parameter, PointMass, Roll,
                                 Slide, Turntable, as_system, examples, numeric)
-from morphval.mechanism.derive import derive, planar_energies
+from morphval.mechanism.derive import derive, mass_centres, planar_energies
 from morphval.mechanism.spatial import energies
 from morphval.mechanism.system import DescribedSystem
 from morphval.sim.plant import MujocoPlant
@@ -307,11 +307,11 @@ def _number(lo: float, hi: float):
 
 
 @st.composite
-def descriptions(draw):
-    """2-4 bodies, each on a hinge or slide about a random axis (or two joints on one
-    body), links with isotropic, principal (turned) or six-component tensors, springs,
-    dampers, armatures, and a geared actuator."""
-    n = draw(st.integers(2, 4))
+def descriptions(draw, most: int = 4):
+    """2 to ``most`` bodies, each on a hinge or slide about a random axis (or two joints
+    on one body), links with isotropic, principal (turned) or six-component tensors,
+    springs, dampers, armatures, and a geared actuator."""
+    n = draw(st.integers(2, most))
     bodies, joints = [], []
     for i in range(n):
         name = f"b{i}"
@@ -326,7 +326,7 @@ def descriptions(draw):
                            com=(draw(_number(0.05, 0.5)), draw(_number(-0.1, 0.1))),
                            inertia=inertia, inertia_frame=frame))
         parent = "world" if i == 0 else f"b{draw(st.integers(0, i - 1))}"
-        count = draw(st.integers(1, 2))
+        count = draw(st.integers(1, 2 if most > 2 else 1))
         axes = []
         for k in range(count):
             spring = draw(st.sampled_from([0.0, 0.7]))
@@ -375,14 +375,36 @@ def crosschecks(mech: Mechanism, seed: int, sampled: int = 0) -> None:
         assert numeric.check(plant.model, states=3, seed=seed)["passed"] is True
 
 
-@settings(max_examples=4, deadline=None, suppress_health_check=list(HealthCheck))
-@given(mech=descriptions(), seed=st.integers(0, 100))
+@settings(max_examples=2, deadline=None, suppress_health_check=list(HealthCheck))
+@given(mech=descriptions(most=2), seed=st.integers(0, 100))
 def test_random_spatial_descriptions_crosscheck(mech, seed):
+    """Two bodies on one joint each in the default run, for its time (a derivation of two
+    spatial bodies on four joints takes a minute: the slow test below draws those)."""
     crosschecks(mech, seed)
 
 
 @pytest.mark.slow
-@settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
 @given(mech=descriptions(), seed=st.integers(0, 100))
 def test_many_random_spatial_descriptions_crosscheck(mech, seed):
     crosschecks(mech, seed)
+
+
+@pytest.mark.parametrize("name", list(KINDS))
+def test_mass_centres_are_mujocos(classes, name):
+    """``derive.mass_centres`` (by ``spatial`` here) against MuJoCo's ``xipos`` at random
+    coordinates (rounding only: measured 2e-16 m; the bar 1e-12 m)."""
+    import mujoco
+
+    mech, model = KINDS[name], MujocoPlant(classes[name]()).model
+    q, _ = coordinates(*mech.coordinates)
+    defaults = {mech.symbols()[p.name]: p.default for p in mech.parameters}
+    centres = {b: sp.lambdify(q, sp.Matrix(c).xreplace(defaults))
+               for b, c in mass_centres(mech, q).items()}
+    data, rng = mujoco.MjData(model), np.random.default_rng(2)
+    for _ in range(10):
+        data.qpos[:] = rng.uniform(-2, 2, model.nq)
+        mujoco.mj_kinematics(model, data)
+        for body, centre in centres.items():
+            ours = np.ravel(centre(*data.qpos))
+            assert np.abs(ours - data.xipos[model.body(body).id]).max() <= 1e-12

@@ -193,7 +193,12 @@ def _centres(mech: Mechanism, known: dict) -> dict:
 
 
 def mass_centres(mech: Mechanism, q) -> dict:
-    """Body name -> its 3-D mass centre [x, y, z] (z up; (X, 0, Y) in the world's plane)."""
+    """Body name -> its 3-D mass centre [x, y, z] (z up; (X, 0, Y) in the world's plane),
+    by ``spatial`` for a description with 3-D features."""
+    if mech.spatial:
+        from . import spatial
+
+        return spatial.mass_centres(mech, q)
     return {name: c.cartesian() for name, c in _centres(mech, frames(mech, q)).items()}
 
 

@@ -126,6 +126,22 @@ def frames(mech: Mechanism, q) -> dict:
     return out
 
 
+def _centre(mech: Mechanism, body, frame, point):
+    """The point at ``body``'s mass centre (its origin for a point mass)."""
+    if not isinstance(body, Link):
+        return point
+    along, across = (mech.expression(v) for v in body.centre)
+    return point.locatenew(f"{body.name}_c", along * frame.x + across * frame.z)
+
+
+def mass_centres(mech: Mechanism, q) -> dict:
+    """Body name -> its mass centre [x, y, z] in the world (z up), in the coordinates q."""
+    placed = frames(mech, q)
+    world, origin = placed[WORLD]
+    return {b.name: list(_centre(mech, b, *placed[b.name]).pos_from(origin).to_matrix(world))
+            for b in mech.bodies}
+
+
 def energies(mech: Mechanism, q, qd) -> tuple:
     """T (without the armatures) and V (without the springs) of ``mech`` in the plain
     symbols ``q``, ``qd`` (module docstring)."""
@@ -141,14 +157,13 @@ def energies(mech: Mechanism, q, qd) -> tuple:
     for body in mech.bodies:
         frame, point = placed[body.name]
         m = mech.expression(body.mass)
+        point = _centre(mech, body, frame, point)
         if isinstance(body, Link):
-            along, across = (mech.expression(v) for v in body.centre)
-            point = point.locatenew(f"{body.name}_c", along * frame.x + across * frame.z)
-            w = frame.ang_vel_in(world)
-            T += w.dot(inertia_dyadic(mech, body, frame).dot(w)) / 2
+            w = frame.ang_vel_in(world).to_matrix(frame)
+            T += (w.T * inertia_dyadic(mech, body, frame).to_matrix(frame) * w)[0] / 2
         r = point.pos_from(origin)
-        v = r.dt(world)
-        T += m * v.dot(v) / 2
+        v = r.dt(world).to_matrix(frame)
+        T += m * (v.T * v)[0] / 2
         V += m * g * r.dot(world.z)
     rates = {f.diff(t): v for f, v in zip(moving, qd)}
     plain = dict(zip(moving, q))
