@@ -146,10 +146,12 @@ def test_a_spring_is_potential_energy(classes):
 
 # ---- (b) the planar special case --------------------------------------------
 def _described():
-    """Every registered described system's mechanism and every shipped example."""
+    """Every registered described system's mechanism and every shipped example that is
+    planar (the spatial ones, the cranes and the pendulums of ``tests/test_morphs3d.py``,
+    have no planar derivation to compare with)."""
     found = [S.lookup(n).mechanism for n in S.SYSTEMS if issubclass(S.lookup(n), DescribedSystem)]
     found += [v for v in vars(examples).values() if isinstance(v, Mechanism)]
-    return {m.name: m for m in found}
+    return {m.name: m for m in found if not m.spatial}
 
 
 DESCRIBED = _described()

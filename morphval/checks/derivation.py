@@ -91,12 +91,19 @@ def trig_polynomial_zero(e) -> bool:
     return sp.reduced(e, ideal, *gens, order="lex")[1] == 0
 
 
+def damped_bias(d: Lagrangian):
+    """C q' + G of ``d`` plus its dampers' D q' (the bias a System states: MuJoCo's bias
+    less its passive force, ``system``'s C holding D)."""
+    return d.bias if d.damping is None else d.bias + d.damping * sp.Matrix(d.qd)
+
+
 def check_full(system: System) -> dict[str, bool]:
-    """The code's full M, C q' + G, G and B against Lagrange's equation."""
+    """The code's full M, C q' + G (with D q' where the joints are damped), G and B
+    against Lagrange's equation."""
     d = derive(system)
     e = system.equations("full", symbolic=True)
     return {"M": is_zero(e.mass_matrix(d.q) - d.mass_matrix),
-            "Cqd+G": is_zero(e.bias(d.q, d.qd) - d.bias),
+            "Cqd+G": is_zero(e.bias(d.q, d.qd) - damped_bias(d)),
             "G": is_zero(e.gravity(d.q) - d.gravity),
             "B": is_zero(e.input_matrix() - d.B)}
 
@@ -135,7 +142,7 @@ def check_dimensionless(system: System) -> dict[str, bool]:
     Cn = (e.bias(qn, qnd) - e.gravity(qn)).subs(to_params)
     Bn = e.input_matrix().subs(to_params)
     return {"M": is_zero(Mn - E * d.mass_matrix * S_inv),
-            "Cqd": is_zero(Cn - gamma ** 2 * E * (d.bias - d.gravity)),
+            "Cqd": is_zero(Cn - gamma ** 2 * E * (damped_bias(d) - d.gravity)),
             "G": is_zero(Gn - gamma ** 2 * E * d.gravity),
             "B": is_zero(Bn * sp.diag(*terms["s_u"]) - gamma ** 2 * E * d.B)}
 

@@ -311,13 +311,16 @@ class SystemView:
     def _angles(self, P):
         """Per-frame (azimuth, elevation) and whether the azimuth is fixed: face on to the
         plane, or turning with the arm; a ``spatial`` framing's view is turned
-        SPATIAL_AZIMUTH_OFFSET off and looks SPATIAL_ELEVATION down (``sway_view``)."""
+        SPATIAL_AZIMUTH_OFFSET off and looks SPATIAL_ELEVATION down (``sway_view``), off
+        the arm's line, or, without an arm, off the world's y-z plane: the view of an arm
+        along +x, so that a target's cart along the tangent +y (``limit``'s slide at
+        phi* = 0) is seen as its slewing original is."""
         k = len(P)
         spatial = self.focus.spatial
         behind = 180.0 if self.behind else 0.0
-        if not self.focus.rotary:
-            az = 90.0 + behind + (SPATIAL_AZIMUTH_OFFSET if spatial else 0.0)
-            return np.full(k, az), SPATIAL_ELEVATION if spatial else 0.0, True
+        if not self.focus.rotary:  # spatial: as the rotary view of an arm along +x
+            az = 180.0 + SPATIAL_AZIMUTH_OFFSET if spatial else 90.0
+            return np.full(k, az + behind), SPATIAL_ELEVATION if spatial else 0.0, True
         tip = P[:, 0, :2]
         psi = np.degrees(np.arctan2(tip[:, 1], tip[:, 0]))
         mean = math.degrees(math.atan2(np.mean(np.sin(np.radians(psi))),
