@@ -115,7 +115,8 @@ def test_the_registry_holds_the_thesis_systems_and_the_described_ones():
             "assert callable(mechanism.described)  # the function, not a subpackage's name\n"
             "print(json.dumps([alone, every]))\n")
     alone, every = json.loads(_fresh(code))
-    assert len(every) == 13, every  # the thesis's seven and section 7.2's three with targets
+    # the thesis's seven, section 7.2's three and the three spatial morphs, with targets
+    assert len(every) == 19, every
     assert list(every)[:len(alone)] == alone  # the thesis's systems first, in their order
     assert all(every[n].startswith("morphval.systems.") for n in alone)
     assert all(every[n].startswith("morphval.mechanism.beyond.")

@@ -350,5 +350,5 @@ def test_target_mechanism_refuses_what_it_cannot_write():
         limit.target_mechanism(CART_POLE, L)
     mid = dataclasses.replace(PENDUBOT.joints[1], at="L1/2")
     mech = dataclasses.replace(PENDUBOT, name="pendubot_mid", joints=(PENDUBOT.joints[0], mid))
-    with pytest.raises(InputError, match=r"joint 'q2': must hang at the tip of 'link1'"):
+    with pytest.raises(InputError, match=r"joint 'q2': must hang at the lever's end \(L1, 0\) of 'link1'"):
         limit.target_mechanism(mech, limit.morph_mechanism(mech, family("pendubot", "tip"), ("L2", "m2", "g")))
