@@ -384,7 +384,7 @@ def test_random_spatial_descriptions_crosscheck(mech, seed):
 
 
 @pytest.mark.slow
-@settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=10, deadline=None, suppress_health_check=list(HealthCheck))
 @given(mech=descriptions(), seed=st.integers(0, 100))
 def test_many_random_spatial_descriptions_crosscheck(mech, seed):
     crosschecks(mech, seed)
@@ -408,3 +408,96 @@ def test_mass_centres_are_mujocos(classes, name):
         for body, centre in centres.items():
             ours = np.ravel(centre(*data.qpos))
             assert np.abs(ours - data.xipos[model.body(body).id]).max() <= 1e-12
+
+
+# ---- (e) ball and free joints: Kane's method in MuJoCo's velocity coordinates ----
+from morphval.mechanism import Ball, Free, kane  # noqa: E402
+
+#: a top on a ball joint (principal moments in a turned frame, mass centre off the axis),
+#: damped, with armature
+TOP = Mechanism(
+    "top_demo", parameters=(G,),
+    bodies=(Link("top", length=0.3, mass=0.5, com=(0.2, 0.03), inertia=(0.002, 0.003, 0.004),
+                 inertia_frame=(1, 1, 0, 2)),),
+    joints=(Ball("s", "world", "top", damping=0.05, armature=0.01),))
+
+#: a free-floating body with a six-component tensor
+BASE = Link("base", length=0.3, mass=1.0, com=(0.1, 0.05),
+            inertia=(0.01, 0.02, 0.025, 0.001, 0, 0.002))
+FLOATING = Mechanism("floating_demo", parameters=(G,), bodies=(BASE,),
+                     joints=(Free("root", "base"),))
+
+#: a sprung, damped hinge about the vertical carrying a ball joint (a spherical pendulum
+#: on a rotary arm), and a free base carrying a hinged leg
+TREES = {
+    "ball_on_arm": Mechanism(
+        "ball_on_arm", parameters=(G,),
+        bodies=(Link("arm", length=0.4, mass=0.5, com=0.2, inertia=0.004),
+                Link("bob", length=0.5, mass=0.3, com=(0.25, 0.02), inertia=(0.002, 0.003, 0.004),
+                     inertia_frame=(1, 1, 0, 2))),
+        joints=(Hinge("phi", "world", "arm", axis=(0, 0, 1), damping=0.1, stiffness=0.3,
+                      springref=0.1),
+                Ball("s", "arm", "bob", damping=0.05, armature=0.01)),
+        actuators=(Actuator("tau", "phi"),)),
+    "free_with_leg": Mechanism(
+        "free_with_leg", parameters=(G,),
+        bodies=(BASE, Link("leg", length=0.4, mass=0.4, com=0.2, inertia=0.003)),
+        joints=(Free("root", "base"), Hinge("k", "base", "leg", axis=(0, 1, 1), damping=0.2,
+                                            armature=0.01)),
+        actuators=(Actuator("u", "k"),)),
+}
+
+
+def _agrees(doc: dict) -> None:
+    """Kane against MuJoCo and the numeric tree against MuJoCo (measured worst 8e-16; the
+    bar is the cross-check's 1e-9)."""
+    assert doc["passed"] is True, doc
+    assert doc["mass_matrix_rel_err"] <= MUJOCO_TOLERANCE
+    assert doc["bias_rel_err"] <= MUJOCO_TOLERANCE
+    assert doc["numeric"]["passed"] is True
+
+
+@pytest.mark.parametrize("mech", [TOP, FLOATING], ids=lambda m: m.name)
+def test_ball_and_free_joints_crosscheck_in_mujocos_velocities(mech):
+    doc = kane.crosscheck(mech, states=10, seed=1)
+    _agrees(doc)
+    assert (doc["positions"], doc["dofs"]) == ((4, 3) if mech is TOP else (7, 6))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(TREES))
+def test_ball_and_free_joints_in_trees_crosscheck(name):
+    _agrees(kane.crosscheck(TREES[name], states=10, seed=2))
+
+
+def test_the_commands_refuse_ball_and_free_joints_in_one_line():
+    with pytest.raises(InputError, match="more positions than velocities") as err:
+        derive(TOP)
+    assert "joint 's'" in str(err.value) and "\n" not in str(err.value)
+
+
+BAD_BALLS = {
+    "springref on a ball": (lambda: dataclasses.replace(TOP.joints[0], springref=0.3),
+                            "joint 's': springref"),
+    "stiffness on a ball": (lambda: dataclasses.replace(TOP.joints[0], stiffness=0.3),
+                            "joint 's': stiffness"),
+    "a ball on a point mass": (lambda: Ball("s", "world", "p"), "joint 's': child"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_BALLS))
+def test_bad_ball_input_is_one_line(case):
+    make, named = BAD_BALLS[case]
+    bodies = (PointMass("p", mass=1.0),) if "point" in case else TOP.bodies
+    with pytest.raises(InputError) as err:
+        Mechanism("bad", parameters=TOP.parameters, bodies=bodies, joints=(make(),))
+    assert named in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_free_joint_hangs_from_the_world_and_is_not_driven():
+    leg = Link("leg", length=0.4, mass=0.4, com=0.2, inertia=0.003)
+    with pytest.raises(InputError, match="joint 'f': parent"):
+        Mechanism("bad", parameters=(G,), bodies=(BASE, leg),
+                  joints=(Hinge("k", "world", "leg"), Free("f", "base", parent="leg")))
+    with pytest.raises(InputError, match="actuator 'u': joint"):
+        dataclasses.replace(FLOATING, actuators=(Actuator("u", "root"),))

@@ -20,8 +20,8 @@ from ..systems import provide
 provide(f"{__name__}.beyond")
 
 #: name -> the module that defines it
-_EXPORTS = {**dict.fromkeys(("DIRECTIONS", "WORLD", "Actuator", "Hinge", "Link", "Mechanism",
-                             "Parameter", "PointMass", "Roll", "Slide", "Turntable"),
+_EXPORTS = {**dict.fromkeys(("DIRECTIONS", "WORLD", "Actuator", "Ball", "Free", "Hinge", "Link",
+                             "Mechanism", "Parameter", "PointMass", "Roll", "Slide", "Turntable"),
                             "description"),
             **dict.fromkeys(("DescribedSystem", "as_system", "described", "growth"), "system")}
 

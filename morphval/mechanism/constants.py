@@ -129,10 +129,11 @@ def _shaped(namer: _Namer, body, doc: str) -> tuple:
 
 
 def _joint(namer: _Namer, joint):
-    from .description import WORLD, Hinge, Roll, Slide, Turntable
+    from .description import WORLD, Ball, Hinge, Roll, Slide, Turntable
 
     c = joint.coordinate
-    turns = isinstance(joint, (Hinge, Turntable)) or (isinstance(joint, Roll) and not joint.straight)
+    turns = isinstance(joint, (Hinge, Turntable, Ball)) or (isinstance(joint, Roll)
+                                                           and not joint.straight)
     changes = {
         "damping": namer.value(joint.damping, f"d_{c}", "hinge damping" if turns else
                                "slide damping", f"viscous damping of joint {c!r}"),
@@ -164,12 +165,12 @@ def named(mech) -> dict:
     docstring): ``parameters`` (the new ones first, so that the default repeating
     variables, the last length and mass, stay the description's own), ``bodies``,
     ``joints``, ``gravity``; unchanged where it gives none."""
-    from .description import Hinge, Link, PointMass, Roll, Slide, Turntable
+    from .description import Ball, Hinge, Link, PointMass, Roll, Slide, Turntable
 
     namer = _Namer(mech)
     bodies = tuple(_body(namer, b) if isinstance(b, (Link, PointMass)) else b
                    for b in mech.bodies)
-    joints = tuple(_joint(namer, j) if isinstance(j, (Hinge, Slide, Roll, Turntable)) else j
+    joints = tuple(_joint(namer, j) if isinstance(j, (Hinge, Slide, Roll, Turntable, Ball)) else j
                    for j in mech.joints)
     gravity = namer.value(mech.gravity, "g", "acceleration", "acceleration of gravity")
     return dict(parameters=tuple(namer.added) + mech.parameters, bodies=bodies, joints=joints,

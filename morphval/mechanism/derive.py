@@ -50,6 +50,7 @@ import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from ..errors import InputError
 from ..systems.lagrange import Lagrangian, coordinates, rate
 from .description import WORLD, Hinge, Link, Mechanism, Roll, Slide, Turntable
 
@@ -234,6 +235,21 @@ def springs(mech: Mechanism, q):
     return V
 
 
+def refuse_quaternions(mech: Mechanism) -> None:
+    """An InputError for a description with a ball or free joint: its qpos (a quaternion)
+    has more entries than its qvel, and Lagrange's equation in q, q' (and every command
+    built on it) needs one velocity per coordinate; ``kane.crosscheck`` compares it."""
+    from .description import Ball, Free
+
+    found = [j.coordinate for j in mech.joints if isinstance(j, (Ball, Free))]
+    if found:
+        raise InputError(f"mechanism {mech.name!r}: joint {found[0]!r}",
+                         "a ball or free joint has a quaternion in qpos and an angular velocity "
+                         "in qvel (more positions than velocities), which derive and the commands "
+                         "built on it do not handle; mechanism.kane.crosscheck compares it with "
+                         "MuJoCo")
+
+
 @functools.lru_cache(maxsize=None)
 def derive(mech: Mechanism) -> Lagrangian:
     """T, V and B of ``mech`` in its parameter symbols (``Mechanism.symbols``); cached per
@@ -242,6 +258,7 @@ def derive(mech: Mechanism) -> Lagrangian:
     one from ``planar_energies``."""
     import sympy as sp
 
+    refuse_quaternions(mech)
     q, qd = coordinates(*mech.coordinates)
     if mech.spatial:
         from .spatial import energies

@@ -59,7 +59,12 @@ leave the plane:
   other in MuJoCo's order within the body, and each turns (moves) the body in turn
   about (along) its axis through the body's origin, as MuJoCo applies a body's
   joints; the first places the body (``at``, ``zero``), the later ones have neither;
-* a ``Link`` with a full inertia tensor (``Link``).
+* a ``Link`` with a full inertia tensor (``Link``);
+* a ``Ball`` joint and a ``Free`` root, whose coordinates are MuJoCo's (a quaternion
+  in qpos, an angular velocity in qvel: more positions than velocities). Their
+  equations are formed by Kane's method in MuJoCo's velocity coordinates
+  (``mechanism.kane``), which ``kane.crosscheck`` holds against MuJoCo and the numeric
+  tree; ``derive`` and the commands built on it refuse them.
 
 A description with none of these is planar and is derived in the plane, its
 equations unchanged (an axis that keeps to the plane, a hinge's along y or a slide's
@@ -288,6 +293,61 @@ class Turntable:
 
 
 @dataclass(frozen=True)
+class Ball:
+    """A ball joint at ``at`` of the parent's frame (default its tip, as a hinge's): the
+    child turns freely about the joint, its coordinates MuJoCo's (``SPATIAL``): a unit
+    quaternion (w, x, y, z) in qpos, ``<coordinate>_qw`` ... ``_qz``, the child's turn
+    from its parent's frame, and its angular velocity in its own frame in qvel,
+    ``<coordinate>_wx``, ``_wy``, ``_wz``; ``damping`` -d w and ``armature`` per velocity.
+    Springs are not modelled on it (``stiffness`` and ``springref`` are refused)."""
+
+    coordinate: str
+    parent: str
+    child: str
+    at: Value | tuple | None = None
+    damping: Value = 0.0
+    armature: Value = 0.0
+    stiffness: Value = 0.0
+    springref: Value = 0.0
+    range: tuple = (-1.0, 1.0)
+
+    @property
+    def positions(self) -> tuple:
+        return tuple(f"{self.coordinate}_q{k}" for k in "wxyz")
+
+    @property
+    def velocities(self) -> tuple:
+        return tuple(f"{self.coordinate}_w{k}" for k in "xyz")
+
+
+@dataclass(frozen=True)
+class Free:
+    """A free-floating root (``SPATIAL``): the child's origin and orientation in the world,
+    MuJoCo's qpos (``<coordinate>_x``, ``_y``, ``_z``, then a unit quaternion ``_qw`` ...
+    ``_qz``) and qvel (the origin's velocity in the world, ``_vx``, ``_vy``, ``_vz``, then
+    the angular velocity in the child's frame, ``_wx``, ``_wy``, ``_wz``). Its parent is
+    the world; no damping, armature or spring."""
+
+    coordinate: str
+    child: str
+    parent: str = WORLD
+    damping: Value = 0.0
+    armature: Value = 0.0
+    stiffness: Value = 0.0
+    springref: Value = 0.0
+    range: tuple = (-1.0, 1.0)
+    at = None
+
+    @property
+    def positions(self) -> tuple:
+        return tuple(f"{self.coordinate}_{k}" for k in ("x", "y", "z", "qw", "qx", "qy", "qz"))
+
+    @property
+    def velocities(self) -> tuple:
+        return tuple(f"{self.coordinate}_{k}" for k in ("vx", "vy", "vz", "wx", "wy", "wz"))
+
+
+@dataclass(frozen=True)
 class Actuator:
     """An input: a force (slide) or torque (hinge) of ``gear`` per unit on ``joint``'s coordinate."""
 
@@ -363,7 +423,8 @@ class Mechanism:
         """Whether the description uses a 3-D feature (module docstring): a joint's
         ``axis``, a body with several joints, or a full inertia tensor."""
         children = [j.child for j in self.joints]
-        return (any(getattr(j, "axis", None) is not None for j in self.joints)
+        return (any(isinstance(j, (Ball, Free)) for j in self.joints)
+                or any(getattr(j, "axis", None) is not None for j in self.joints)
                 or len(set(children)) < len(children)
                 or any(isinstance(getattr(b, "inertia", 0), (tuple, list)) for b in self.bodies))
 

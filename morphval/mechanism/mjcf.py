@@ -39,7 +39,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..systems import mjcf_util as mu
-from .description import WORLD, Hinge, Link, Mechanism, Roll, Slide, Turntable
+from .description import WORLD, Ball, Free, Hinge, Link, Mechanism, Roll, Slide, Turntable
 
 
 def _number(mech: Mechanism, value, values: dict, where: str) -> float:
@@ -205,7 +205,19 @@ def _roll(root, parent, plane, mech, j: Roll, num, passive, values):
     return body, joint, centre
 
 
-_BUILD = {Hinge: _hinge, Slide: _slide, Roll: _roll, Turntable: _turntable}
+def _ball(root, parent, plane, mech, j, num, passive, values):
+    """A ball joint at ``at`` (the body unturned), or a free joint (the body at the
+    world's origin: its qpos holds the pose)."""
+    w = f"joint {j.coordinate!r}"
+    place = plane.placed(*[num(v, f"{w}: at") for v in mech.attach(j)], 0.0) \
+        if isinstance(j, Ball) else {}
+    body = parent.add("body", name=j.child, **place)
+    kind = "ball" if isinstance(j, Ball) else "free"
+    return body, body.add("joint", name=j.coordinate, type=kind, **passive), (0, 0, 0)
+
+
+_BUILD = {Hinge: _hinge, Slide: _slide, Roll: _roll, Turntable: _turntable, Ball: _ball,
+          Free: _ball}
 
 
 def _inertial(mech, element, body, num, L, origin) -> None:

@@ -27,8 +27,8 @@ import operator
 
 from ..errors import InputError, choice
 from . import units
-from .description import (RESERVED, SENSES, SIDES, WORLD, Actuator, Hinge, Link, Mechanism,
-                          Parameter, PointMass, Roll, Slide, Turntable, expression)
+from .description import (RESERVED, SENSES, SIDES, WORLD, Actuator, Ball, Free, Hinge, Link,
+                          Mechanism, Parameter, PointMass, Roll, Slide, Turntable, expression)
 
 
 def quantity(mech: Mechanism, value, kind: str, where: str):
@@ -194,6 +194,9 @@ def validate(mech: Mechanism) -> None:
         w = f"{m}: actuator {a.name!r}"
         _name(w, a.name)
         choice(f"{w}: joint", a.joint, mech.coordinates)
+        if isinstance(mech.joint(a.joint), (Ball, Free)):
+            raise InputError(f"{w}: joint", "drives a hinge or slide; a ball's or free joint's "
+                             "actuators are not modelled")
         quantity(mech, a.gear, "number", f"{w}: gear")
     _unique(f"{m}: actuators", [a.name for a in mech.actuators])
     quantity(mech, mech.gravity, "acceleration", f"{m}: gravity")
@@ -206,8 +209,9 @@ def _joints(mech: Mechanism, m: str) -> None:
     params = {p.name for p in mech.parameters}
     children = {}
     for j in mech.joints:
-        if not isinstance(j, (Hinge, Slide, Roll, Turntable)):
-            raise InputError(f"{m}: joints", f"must be Hinge, Slide, Roll or Turntable, got {j!r}")
+        if not isinstance(j, (Hinge, Slide, Roll, Turntable, Ball, Free)):
+            raise InputError(f"{m}: joints", "must be Hinge, Slide, Roll, Turntable, Ball or "
+                             f"Free, got {j!r}")
         w = f"{m}: joint {j.coordinate!r}"
         c = _name(w, j.coordinate)
         clash = {c, c + "_d"} & params or ({c[:-2]} & params if c.endswith("_d") else set())
@@ -219,7 +223,7 @@ def _joints(mech: Mechanism, m: str) -> None:
             _later(mech, j, children[j.child], w)
         children[j.child] = c
         _KIND[type(j)](mech, j, w)
-        turns = isinstance(j, (Hinge, Turntable)) or (isinstance(j, Roll) and not j.straight)
+        turns = isinstance(j, (Hinge, Turntable, Ball)) or (isinstance(j, Roll) and not j.straight)
         passive = (("damping", "hinge damping" if turns else "slide damping"),
                    ("armature", "inertia" if turns else "mass"))
         if isinstance(j, (Hinge, Slide)):
@@ -346,7 +350,30 @@ def _turntable(mech: Mechanism, j: Turntable, w: str) -> None:
     quantity(mech, j.zero, "angle", f"{w}: zero")
 
 
-_KIND = {Hinge: _hinge, Slide: _slide, Roll: _roll, Turntable: _turntable}
+def _ball(mech: Mechanism, j, w: str) -> None:
+    """A ball or free joint: no spring (MuJoCo's ball spring is a rotation vector's, not
+    modelled here), a free joint from the world without damping or armature, and a child
+    that has a rotational inertia to turn (else M is singular)."""
+    for f in ("stiffness", "springref"):
+        if getattr(j, f) != 0.0:
+            raise InputError(f"{w}: {f}", f"applies to hinges and slides, not to a "
+                             f"{type(j).__name__.lower()} joint")
+    if isinstance(j, Ball) and j.at is not None:
+        _pair(mech, j.at, f"{w}: at")
+    if isinstance(j, Free):
+        if j.parent != WORLD:
+            raise InputError(f"{w}: parent", f"a free joint floats in the world, so its parent "
+                             f"must be {WORLD!r}, got {j.parent!r}")
+        for f in ("damping", "armature"):
+            if getattr(j, f) != 0.0:
+                raise InputError(f"{w}: {f}", "is not modelled on a free joint")
+    if not isinstance(mech.body(j.child), Link):
+        raise InputError(f"{w}: child", f"a {type(j).__name__.lower()} joint turns its child "
+                         f"about three axes: {j.child!r} must be a Link with an inertia")
+
+
+_KIND = {Hinge: _hinge, Slide: _slide, Roll: _roll, Turntable: _turntable, Ball: _ball,
+         Free: _ball}
 
 
 def _rolling_last(mech: Mechanism, m: str) -> None:
