@@ -140,8 +140,9 @@ def _joint(namer: _Namer, joint):
         "armature": namer.value(joint.armature, f"a_{c}", "inertia" if turns else "mass",
                                 f"armature (rotor inertia) of joint {c!r}")}
     if isinstance(joint, (Hinge, Slide)):
-        changes["stiffness"] = namer.value(joint.stiffness, f"k_{c}", "hinge stiffness" if turns
-                                           else "slide stiffness", f"spring stiffness of joint {c!r}")
+        kind = "hinge stiffness" if turns else "slide stiffness"
+        changes["stiffness"] = namer.value(joint.stiffness, f"k_{c}", kind,
+                                           f"spring stiffness of joint {c!r}")
         if isinstance(joint, Slide):
             changes["springref"] = namer.value(joint.springref, f"ref_{c}", "length",
                                                f"spring reference of joint {c!r}")

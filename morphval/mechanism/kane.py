@@ -130,7 +130,8 @@ def equations(mech: Mechanism) -> Equations:
         c.set_vel(world, c.pos_from(origin).dt(world))  # from the world's origin, said once
         m = mech.expression(body.mass)
         if isinstance(body, Link):
-            bodies.append(me.RigidBody(body.name, c, frame, m, (inertia_dyadic(mech, body, frame), c)))
+            inertia = (inertia_dyadic(mech, body, frame), c)
+            bodies.append(me.RigidBody(body.name, c, frame, m, inertia))
         else:
             bodies.append(me.Particle(body.name, c, m))
         loads.append((c, -m * g * world.z))
@@ -141,7 +142,8 @@ def equations(mech: Mechanism) -> Equations:
     plain = dict(zip(us, u_plain)) | dict(zip(qs, q_plain))
     M = me.msubs(km.mass_matrix, plain)
     bias = -me.msubs(km.forcing, plain)
-    return Equations(q_plain, u_plain, M + _armatures(mech), bias + _passive(mech, q_plain, u_plain))
+    return Equations(q_plain, u_plain, M + _armatures(mech),
+                     bias + _passive(mech, q_plain, u_plain))
 
 
 def _armatures(mech: Mechanism):

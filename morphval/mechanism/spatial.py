@@ -23,7 +23,9 @@ turned frame, or six components, in the body's frame),
 
     T = sum_b (m_b v_c . v_c + w . I . w) / 2,    V = sum_b m_b g z(c_b),
 
-in the plain symbols q, q' of ``lagrange.coordinates`` (the coordinates are sympy's
+with v_c and w in the body's own frame (``to_matrix``: only the rotations between the
+frames on the path enter, not the tree's absolute turn), in the plain symbols q, q' of
+``lagrange.coordinates`` (the coordinates are sympy's
 ``dynamicsymbols`` while the velocities are formed, then replaced). ``derive`` adds
 the armatures, springs, input map and dampers as for a planar description and hands
 T and V to ``lagrange.Lagrangian``.
@@ -89,9 +91,10 @@ def quaternion_matrix(quat):
 
     w, x, y, z = quat
     n = w ** 2 + x ** 2 + y ** 2 + z ** 2
-    return sp.Matrix([[w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                      [2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)],
-                      [2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z]]) / n
+    R = sp.Matrix([[w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                   [2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)],
+                   [2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z]])
+    return R / n
 
 
 def frames(mech: Mechanism, q) -> dict:

@@ -8,7 +8,9 @@ triangle inequality, ``check_tensor``); joints name known parents and children, 
 every body a joint (several only hinges and slides, listed together, the later ones
 without ``at`` or ``zero``), an axis is three numbers not all zero, springs are
 stiffness >= 0 toward a springref of the coordinate's kind, a planar-only joint (roll,
-turntable) is not mixed with 3-D features, and the joints form a tree from the world listed depth first,
+turntable) is not mixed with 3-D features, a ball or free joint carries a Link and no
+spring (a free one hangs from the world, undamped, and no actuator drives either), and
+the joints form a tree from the world listed depth first,
 which is MuJoCo's joint order and so the coordinates' order; a hinge does not
 turn a lone point mass about itself (it would move no mass). A turntable hangs
 from the world and carries a link; a roll's ball radius and circular track
