@@ -470,10 +470,29 @@ def test_ball_and_free_joints_in_trees_crosscheck(name):
     _agrees(kane.crosscheck(TREES[name], states=10, seed=2))
 
 
-def test_the_commands_refuse_ball_and_free_joints_in_one_line():
-    with pytest.raises(InputError, match="more positions than velocities") as err:
-        derive(TOP)
-    assert "joint 's'" in str(err.value) and "\n" not in str(err.value)
+def test_the_commands_refuse_ball_and_free_joints_in_one_line(tmp_path, capsys):
+    """The derivation, the model a command would simulate, and ``morphval crosscheck`` of
+    a system file describing a top: one line, exit 2."""
+    from morphval.cli import main
+    from morphval.mechanism import mjcf
+
+    for call in (lambda: derive(TOP), lambda: mjcf.build(TOP, {"g": 9.81})):
+        with pytest.raises(InputError, match="more positions than velocities") as err:
+            call()
+        assert "joint 's'" in str(err.value) and "\n" not in str(err.value)
+    path = tmp_path / "top.py"
+    path.write_text("from morphval.mechanism import Ball, Link, Mechanism, Parameter, described\n"
+                    "TOP = described(Mechanism('top_file', parameters=(Parameter('g', "
+                    "'m/s^2', 9.81),), bodies=(Link('top', length=0.3, mass=0.5, com=0.2, "
+                    "inertia=0.002),), joints=(Ball('s', 'world', 'top'),)))\n")
+    saved = dict(S.SYSTEMS)
+    try:
+        code = main(["crosscheck", "top_file", "--system-file", str(path)])
+    finally:
+        S.SYSTEMS.clear()
+        S.SYSTEMS.update(saved)
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "more positions than velocities" in err and "\n" not in err
 
 
 BAD_BALLS = {

@@ -198,7 +198,7 @@ def crosscheck(mech: Mechanism, values: dict | None = None, *, states: int = 20,
     from . import mjcf, numeric
 
     values = values or {p.name: p.default for p in mech.parameters}
-    model = mu.compile_model(mjcf.build(mech, values))
+    model = mu.compile_model(mjcf.build(mech, values, quaternions=True))
     eq = equations(mech)
     swap = {mech.symbols()[k]: v for k, v in values.items()}
     M = sp.lambdify(eq.q, eq.M.xreplace(swap), "numpy")

@@ -98,8 +98,15 @@ def _offered(mech: Mechanism, name: str, num) -> _Offered:
     return _Offered(np.zeros(3), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
 
 
-def build(mech: Mechanism, values: dict):
-    """The PyMJCF root of ``mech`` with parameters ``values`` (name -> SI number)."""
+def build(mech: Mechanism, values: dict, *, quaternions: bool = False):
+    """The PyMJCF root of ``mech`` with parameters ``values`` (name -> SI number). A ball or
+    free joint's model (more positions than velocities) only where ``quaternions`` says
+    its caller handles one (``kane.crosscheck``); otherwise ``derive.refuse_quaternions``'
+    one line, as the commands that simulate or reduce a model cannot."""
+    from .derive import refuse_quaternions
+
+    if not quaternions:
+        refuse_quaternions(mech)
     num = lambda v, where: _number(mech, v, values, where)  # noqa: E731
     L = scale(mech, values)
     root = mu.new_model(mech.name, num(mech.gravity, "gravity"))
