@@ -257,6 +257,7 @@ def test_a_spatial_file_reads_into_a_description_with_the_files_mass_matrix(rng)
         assert np.max(np.abs(M[0] - M[1])) <= 1e-12 * np.max(np.abs(M[0]))
 
 
+@pytest.mark.slow
 def test_derive_grows_a_body_offset_of_a_spatial_file(capsys):
     """``derive --mjcf tower_crane.xml --grow L_trolley``: the trolley's offset on the jib
     grows, the jib's hinge about the vertical is the lever, and the proposed target is
