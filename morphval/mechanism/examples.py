@@ -31,6 +31,11 @@ Four systems the thesis does not treat, with thesis-like defaults:
 double inverted pendulum on a cart), ``ROTARY_DOUBLE_PENDULUM`` (a Furuta
 pendulum with two links, whose R grows toward the same) and that target,
 ``CART_DOUBLE_POLE``.
+
+Three in three dimensions (spatial descriptions: hinges about the vertical, a load or
+pendulum on two hinges, full inertia tensors), each with its limit: ``TOWER_CRANE``
+(``BRIDGE_CRANE``), ``ROTARY_SPHERICAL_PENDULUM`` (``CART_SPHERICAL_PENDULUM``) and
+``FURUTA``, the rotary pendulum with a tensor per body (``CART_FURUTA_POLE``).
 """
 from __future__ import annotations
 
