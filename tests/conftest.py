@@ -1,12 +1,47 @@
-"""Shared fixtures: every check is parametrized over systems (dm_control's suite_test habit)."""
+"""Shared fixtures: every check is parametrized over systems (dm_control's suite_test habit).
+
+The session points every process it starts (its xdist workers and the commands and
+scripts the tests run) at one fresh cache directory (``morphval.cache``), so that a
+symbolic result derived by one of them is read by the others, and no result of an
+earlier run (or of the user's own cache) is read; ``MORPHVAL_CACHE=off`` runs the suite
+without a cache. The directory is removed when the session ends.
+"""
+import os
+import shutil
+import tempfile
+
 import numpy as np
 import pytest
 
+from morphval import cache
 from morphval import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
 from morphval import systems as S
 
 SYSTEM_NAMES = list(S.SYSTEMS)
 MORPH_CASES = [(name, family) for name in S.morphing() for family in S.SYSTEMS[name].family_names()]
+#: the session's cache directory, and the environment's value it replaced
+_FRESH, _OUTER = pytest.StashKey[str](), pytest.StashKey[str]()
+
+
+def pytest_configure(config):
+    """In the controlling process (a worker inherits its environment): a fresh cache."""
+    if os.environ.get("PYTEST_XDIST_WORKER") or \
+            os.environ.get(cache.ENVIRONMENT, "").lower() == "off":
+        return
+    config.stash[_OUTER] = os.environ.get(cache.ENVIRONMENT)
+    config.stash[_FRESH] = os.environ[cache.ENVIRONMENT] = tempfile.mkdtemp(prefix="morphval-cache-")
+
+
+def pytest_unconfigure(config):
+    fresh = config.stash.get(_FRESH, None)
+    if fresh is None:
+        return
+    shutil.rmtree(fresh, ignore_errors=True)
+    outer = config.stash[_OUTER]
+    if outer is None:
+        os.environ.pop(cache.ENVIRONMENT, None)
+    else:
+        os.environ[cache.ENVIRONMENT] = outer
 
 
 @pytest.fixture

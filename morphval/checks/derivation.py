@@ -12,6 +12,7 @@ import functools
 
 import sympy as sp
 
+from .. import cache
 from ..systems import System, lookup
 from ..systems.base import sympy_backend
 from ..systems.lagrange import Lagrangian
@@ -28,7 +29,18 @@ def derive(system) -> Lagrangian:
 
 @functools.lru_cache(maxsize=None)
 def _derived(cls) -> Lagrangian:
-    return cls.lagrangian(cls.Params.symbols())
+    return stored_terms(cls.lagrangian(cls.Params.symbols()), ("mass_matrix", "bias", "gravity"))
+
+
+def stored_terms(lag: Lagrangian, names) -> Lagrangian:
+    """``lag`` with its terms ``names`` (``mass_matrix``, ``bias``, ...) derived, or read
+    from the on-disk cache (``morphval.cache``, keyed by T, V, B and the damping), so that
+    every process shares one derivation of them."""
+    for name in names:
+        if name not in vars(lag):  # a cached_property holds its value in the instance
+            vars(lag)[name] = cache.stored(f"lagrangian.{name}", lag,
+                                           functools.partial(getattr, lag, name))
+    return lag
 
 
 # --------------------------------------------------------------------------
@@ -126,7 +138,8 @@ def check_dimensionless(system: System) -> dict[str, bool]:
     p = system.Params.symbols()
     assumed = system.dimensionless_assumptions(p)  # e.g. the arms' point-mass second link
     if assumed:
-        d = Lagrangian(d.q, d.qd, d.T.subs(assumed), d.V.subs(assumed), d.B)
+        d = stored_terms(Lagrangian(d.q, d.qd, d.T.subs(assumed), d.V.subs(assumed), d.B),
+                         ("mass_matrix", "bias", "gravity"))
     e = system.equations("dimensionless", symbolic=True)
     E = sp.diag(*terms["E"])
     S_inv = sp.diag(*[1 / s for s in terms["S"]])

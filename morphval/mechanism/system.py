@@ -35,6 +35,7 @@ from dataclasses import make_dataclass
 
 import numpy as np
 
+from .. import cache
 from ..errors import InputError
 from ..systems.base import Framing, GrowthFamily, Params, System, param, sympy_backend
 from . import mjcf as mjcf_mod
@@ -70,8 +71,11 @@ def derivation(mech: Mechanism):
 
 @functools.lru_cache(maxsize=None)
 def full_form(mech: Mechanism) -> dict:
-    """M, C (+ D), G, B of the derivation as sympy matrices in the parameter symbols."""
-    lag = derivation(mech)
+    """M, C (+ D), G, B of the derivation as sympy matrices in the parameter symbols (M, C
+    and G derived once for every process: ``checks.derivation.stored_terms``)."""
+    from ..checks.derivation import stored_terms
+
+    lag = stored_terms(derivation(mech), ("mass_matrix", "coriolis_matrix", "gravity"))
     return {"M": lag.mass_matrix, "C": lag.coriolis_matrix + lag.damping, "G": lag.gravity, "B": lag.B}
 
 
@@ -88,7 +92,12 @@ def gravity_parameter(mech: Mechanism) -> str:
 def analysis(cls) -> types.SimpleNamespace:
     """The dimensionless form of ``cls`` (a ``described`` class) in its morph coordinates:
     the groups, the coordinates (``limit.Coordinate``), the input factors and the
-    matrices M_n, C_n (+ D_n), G_n, B_n in the groups' symbols (module docstring)."""
+    matrices M_n, C_n (+ D_n), G_n, B_n in the groups' symbols (module docstring);
+    derived once for every process (``morphval.cache``, keyed by the class's content)."""
+    return cache.stored("mechanism.analysis", cls, functools.partial(_analysis, cls))
+
+
+def _analysis(cls) -> types.SimpleNamespace:
     import sympy as sp
 
     from ..systems.lagrange import Lagrangian, coordinates
@@ -295,17 +304,23 @@ def _limits(cls, family: str):
 @functools.lru_cache(maxsize=None)
 def equilibria(cls, family: str):
     """The limit at every equilibrium and the stated target held to each (``verify``: a
-    ``Verdict``)."""
+    ``Verdict``; derived once for every process, ``morphval.cache``)."""
     from . import verify
 
-    return verify.verify(cls(), family, tuple(_limits(cls, family)))
+    return cache.stored("mechanism.equilibria", (cls, family), lambda: verify.verify(
+        cls(), family, tuple(_limits(cls, family))))
 
 
 @functools.lru_cache(maxsize=None)
 def _limit(cls, family: str):
     """The limit at the first equilibrium the stated target is verified at (the
     equilibria derived in turn, up to it): what every form, and so every command, uses;
-    an InputError naming the nearest miss where the target is the limit at none."""
+    an InputError naming the nearest miss where the target is the limit at none (derived
+    once for every process, ``morphval.cache``)."""
+    return cache.stored("mechanism.limit", (cls, family), functools.partial(_verified, cls, family))
+
+
+def _verified(cls, family: str):
     from . import verify
 
     system, seen, differences = cls(), [], []

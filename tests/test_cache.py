@@ -1,0 +1,234 @@
+"""The on-disk cache of symbolic results (``morphval.cache``): a hit is the result
+recomputed, anything that changes the result changes the address, a damaged entry is
+recomputed, concurrent writers and a killed one leave a whole entry, and
+``MORPHVAL_CACHE=off`` bypasses it."""
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from morphval import cache
+from morphval.mechanism import as_system, examples
+from morphval.mechanism import system as described_system
+
+ROOT = pathlib.Path(__file__).parents[1]
+
+
+@pytest.fixture
+def where(tmp_path, monkeypatch):
+    """A fresh cache directory of this test's own."""
+    monkeypatch.setenv(cache.ENVIRONMENT, str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+class Counted:
+    """A computation that counts its runs."""
+
+    def __init__(self, value):
+        self.value, self.runs = value, 0
+
+    def __call__(self):
+        self.runs += 1
+        return self.value
+
+
+def entries(where: pathlib.Path) -> list:
+    return sorted(where.glob("*.pickle"))
+
+
+def _matrix():
+    q = sp.Symbol("q", real=True)
+    return sp.Matrix([[sp.cos(q) ** 2 + sp.Rational(1, 3), sp.Float("0.1", 30) * q]])
+
+
+def test_a_hit_is_the_stored_result_without_computing(where):
+    compute = Counted(_matrix())
+    first = cache.stored("test.hit", ("key", 1.5), compute)
+    again = cache.stored("test.hit", ("key", 1.5), compute)
+    assert compute.runs == 1 and len(entries(where)) == 1
+    assert again is not first and sp.srepr(again) == sp.srepr(first)
+    cache.stored("test.hit", ("key", 2.5), compute)  # another key, another entry
+    assert compute.runs == 2 and len(entries(where)) == 2
+
+
+def test_a_described_systems_analysis_from_the_cache_is_bitwise_the_derived_one(where, monkeypatch):
+    """The dimensionless form read back is the derived one, expression for expression, and
+    so are its numbers, to the bit."""
+    cls = as_system(examples.CART_POLE)
+    derived = described_system.analysis.__wrapped__(cls)  # computed and stored
+    monkeypatch.setattr(described_system, "_analysis", lambda cls: pytest.fail("recomputed"))
+    read = described_system.analysis.__wrapped__(cls)
+    for part in ("M", "C", "G", "B", "groups", "coordinates", "factors"):
+        assert sp.srepr(getattr(read, part)) == sp.srepr(getattr(derived, part)), part
+    symbols = sorted(set().union(*(getattr(derived, p).free_symbols for p in "MCG")), key=str)
+    at = np.random.default_rng(0).uniform(0.2, 3.0, len(symbols))
+    for part in ("M", "C", "G"):
+        a, b = (sp.lambdify(symbols, getattr(x, part), "numpy")(*at) for x in (derived, read))
+        assert np.asarray(a, float).tobytes() == np.asarray(b, float).tobytes(), part
+
+
+def test_the_key_is_the_same_in_every_process():
+    """Two processes with different string hashing write a described system's key alike."""
+    code = ("from morphval import cache, systems, mechanism; "
+            "print(cache.address('k', (systems.lookup('acrobot'), 'tip')))")
+    seen = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           env={**os.environ, "PYTHONHASHSEED": seed}, check=True).stdout
+            for seed in ("1", "2")}
+    assert len(seen) == 1, seen
+
+
+def test_a_change_of_the_packages_source_changes_the_address(tmp_path, monkeypatch, where):
+    package = tmp_path / "package"
+    package.mkdir()
+    (package / "module.py").write_text("X = 1\n")
+    monkeypatch.setattr(cache, "PACKAGE", package)
+    compute = Counted(1)
+    before = cache.address("test.source", "key")
+    cache.stored("test.source", "key", compute)
+    (package / "module.py").write_text("X = 2\n")
+    cache.source_digest.cache_clear()
+    assert cache.address("test.source", "key") != before
+    cache.stored("test.source", "key", compute)
+    assert compute.runs == 2
+
+
+def test_a_change_of_a_users_file_changes_the_address(tmp_path):
+    """A key naming a function of a file outside the package depends on the file's text."""
+    import importlib.util
+
+    def load(text):
+        path = tmp_path / "user_law.py"
+        path.write_text(text)
+        cache.file_digest.cache_clear()
+        spec = importlib.util.spec_from_file_location("user_law", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["user_law"] = module
+        spec.loader.exec_module(module)
+        return module.law
+
+    try:
+        one = cache.address("test.user", load("def law(x):\n    return x\n"))
+        two = cache.address("test.user", load("def law(x):\n    return x  # edited\n"))
+    finally:
+        sys.modules.pop("user_law", None)
+    assert one != two
+
+
+def test_an_input_with_only_its_identity_is_computed_and_not_stored(where):
+    compute = Counted(3)
+    assert cache.stored("test.unkeyable", object(), compute) == 3
+    assert cache.stored("test.unkeyable", object(), compute) == 3
+    assert compute.runs == 2 and not entries(where)
+
+
+@pytest.mark.parametrize("damage", ["truncated", "flipped", "garbage", "empty"])
+def test_a_damaged_entry_is_recomputed_and_overwritten(where, damage):
+    compute = Counted(_matrix())
+    cache.stored("test.damage", "key", compute)
+    (path,) = entries(where)
+    data = path.read_bytes()
+    path.write_bytes({"truncated": data[:len(data) // 2],
+                      "flipped": data[:-3] + bytes([data[-3] ^ 1]) + data[-2:],
+                      "garbage": b"not a cache entry at all",
+                      "empty": b""}[damage])
+    again = cache.stored("test.damage", "key", compute)
+    assert compute.runs == 2 and sp.srepr(again) == sp.srepr(compute.value)
+    cache.stored("test.damage", "key", compute)  # the entry was overwritten whole
+    assert compute.runs == 2
+
+
+#: each process writes a 200 kB entry at one address 100 times, as fast as it can
+WRITER = """
+import pathlib, sys
+from morphval import cache
+path = pathlib.Path(sys.argv[1])
+for i in range(100):
+    cache._write(path, [sys.argv[2]] * 20000)
+"""
+
+
+def test_concurrent_writers_leave_a_whole_entry(where):
+    where.mkdir(parents=True)
+    path = where / "test.race.pickle"
+    writers = [subprocess.Popen([sys.executable, "-c", WRITER, str(path), tag]) for tag in "ab"]
+    seen = set()
+    while any(w.poll() is None for w in writers):
+        value = cache._read(path)
+        if value is not cache._MISSING:  # a reader sees a whole entry of one writer, or none
+            assert value in (["a"] * 20000, ["b"] * 20000)
+            seen.add(value[0])
+    assert [w.returncode for w in writers] == [0, 0]
+    assert cache._read(path) in (["a"] * 20000, ["b"] * 20000)
+    assert not list(where.glob(".*.tmp"))  # no temporary file left behind
+
+
+#: computes an entry slowly, noting each run in the file argv[1]
+SLOW = """
+import sys, time
+from morphval import cache
+
+def compute():
+    with open(sys.argv[1], "a") as f:
+        f.write("run\\n")
+    time.sleep(float(sys.argv[2]))
+    return "done"
+
+print(cache.stored("test.slow", "key", compute))
+"""
+
+
+def test_a_second_process_waits_for_the_first_to_compute(where, tmp_path):
+    log = tmp_path / "runs"
+    env = {**os.environ, cache.ENVIRONMENT: str(where)}
+    procs = [subprocess.Popen([sys.executable, "-c", SLOW, str(log), "2"], env=env,
+                              stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = [p.communicate(timeout=120)[0] for p in procs]
+    assert outs == ["done\n", "done\n"]
+    assert log.read_text() == "run\n"  # computed once: the other read the entry
+
+
+def test_a_killed_writer_leaves_no_entry_and_no_lock(where, tmp_path):
+    """kill -9 while computing: the lock goes with the process; the next caller computes."""
+    log = tmp_path / "runs"
+    env = {**os.environ, cache.ENVIRONMENT: str(where)}
+    victim = subprocess.Popen([sys.executable, "-c", SLOW, str(log), "60"], env=env)
+    deadline = time.monotonic() + 60
+    while not (log.exists() and log.read_text()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    victim.send_signal(signal.SIGKILL)
+    victim.wait()
+    assert not entries(where)
+    start = time.monotonic()
+    after = subprocess.run([sys.executable, "-c", SLOW, str(log), "0"], env=env,
+                           capture_output=True, text=True, timeout=120)
+    assert after.stdout == "done\n" and time.monotonic() - start < 60
+    assert log.read_text() == "run\nrun\n"
+
+
+def test_off_bypasses_the_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv(cache.ENVIRONMENT, "off")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    compute = Counted(4)
+    assert cache.directory() is None
+    assert [cache.stored("test.off", "key", compute) for _ in range(2)] == [4, 4]
+    assert compute.runs == 2 and not list(tmp_path.rglob("*.pickle"))
+
+
+def test_the_default_directory_is_the_users_cache(monkeypatch, tmp_path):
+    monkeypatch.delenv(cache.ENVIRONMENT, raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert cache.directory() == tmp_path / "morphval"
+
+
+def test_the_session_shares_one_fresh_directory():
+    """conftest points this process (and every one it starts) at the session's directory."""
+    where = os.environ.get(cache.ENVIRONMENT)
+    if where == "off":
+        pytest.skip("the suite runs with the cache off")
+    assert pathlib.Path(where).is_dir() and pathlib.Path(where).name.startswith("morphval-cache-")
