@@ -29,18 +29,34 @@ def derive(system) -> Lagrangian:
 
 @functools.lru_cache(maxsize=None)
 def _derived(cls) -> Lagrangian:
-    return stored_terms(cls.lagrangian(cls.Params.symbols()), ("mass_matrix", "bias", "gravity"))
+    return stored(cls.lagrangian(cls.Params.symbols()))
 
 
-def stored_terms(lag: Lagrangian, names) -> Lagrangian:
-    """``lag`` with its terms ``names`` (``mass_matrix``, ``bias``, ...) derived, or read
-    from the on-disk cache (``morphval.cache``, keyed by T, V, B and the damping), so that
-    every process shares one derivation of them."""
-    for name in names:
-        if name not in vars(lag):  # a cached_property holds its value in the instance
-            vars(lag)[name] = cache.stored(f"lagrangian.{name}", lag,
-                                           functools.partial(getattr, lag, name))
-    return lag
+def _stored_term(name: str):
+    """The ``Lagrangian`` term ``name`` read from the on-disk cache, or derived and stored."""
+    derive_term = getattr(Lagrangian, name).func
+
+    def term(self):
+        key = (self.q, self.qd, self.T, self.V, self.B, self.damping)
+        return cache.stored(f"lagrangian.{name}", key, functools.partial(derive_term, self))
+    term.__doc__ = getattr(Lagrangian, name).__doc__
+    return functools.cached_property(term)
+
+
+class StoredLagrangian(Lagrangian):
+    """A ``Lagrangian`` whose M, G, C and C q' + G are each read from the on-disk cache
+    (``morphval.cache``, keyed by q, q', T, V, B and the damping) when first asked for, or
+    derived and stored there: one derivation for every process."""
+
+    mass_matrix = _stored_term("mass_matrix")
+    gravity = _stored_term("gravity")
+    coriolis_matrix = _stored_term("coriolis_matrix")
+    bias = _stored_term("bias")
+
+
+def stored(lag: Lagrangian) -> StoredLagrangian:
+    """``lag`` with its terms shared through the on-disk cache (``StoredLagrangian``)."""
+    return StoredLagrangian(lag.q, lag.qd, lag.T, lag.V, lag.B, lag.damping)
 
 
 # --------------------------------------------------------------------------
@@ -138,8 +154,7 @@ def check_dimensionless(system: System) -> dict[str, bool]:
     p = system.Params.symbols()
     assumed = system.dimensionless_assumptions(p)  # e.g. the arms' point-mass second link
     if assumed:
-        d = stored_terms(Lagrangian(d.q, d.qd, d.T.subs(assumed), d.V.subs(assumed), d.B),
-                         ("mass_matrix", "bias", "gravity"))
+        d = stored(Lagrangian(d.q, d.qd, d.T.subs(assumed), d.V.subs(assumed), d.B))
     e = system.equations("dimensionless", symbolic=True)
     E = sp.diag(*terms["E"])
     S_inv = sp.diag(*[1 / s for s in terms["S"]])

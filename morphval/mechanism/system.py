@@ -72,10 +72,10 @@ def derivation(mech: Mechanism):
 @functools.lru_cache(maxsize=None)
 def full_form(mech: Mechanism) -> dict:
     """M, C (+ D), G, B of the derivation as sympy matrices in the parameter symbols (M, C
-    and G derived once for every process: ``checks.derivation.stored_terms``)."""
-    from ..checks.derivation import stored_terms
+    and G derived once for every process: ``checks.derivation.StoredLagrangian``)."""
+    from ..checks.derivation import stored
 
-    lag = stored_terms(derivation(mech), ("mass_matrix", "coriolis_matrix", "gravity"))
+    lag = stored(derivation(mech))
     return {"M": lag.mass_matrix, "C": lag.coriolis_matrix + lag.damping, "G": lag.gravity, "B": lag.B}
 
 
@@ -208,14 +208,15 @@ class DescribedSystem(System):
 
     @classmethod
     def lagrangian(cls, p):
-        """The derivation (``derive.derive``) in the parameter symbols ``p``."""
-        from ..systems.lagrange import Lagrangian
+        """The derivation (``derive.derive``) in the parameter symbols ``p``, its terms
+        derived once for every process (``checks.derivation.StoredLagrangian``)."""
+        from ..checks.derivation import StoredLagrangian
 
         lag = derivation(cls.mechanism)
         swap = {s: getattr(p, n) for n, s in cls.mechanism.symbols().items()}
-        return Lagrangian(lag.q, lag.qd, lag.T.xreplace(swap), lag.V.xreplace(swap),
-                          lag.B.xreplace(swap),
-                          None if lag.damping is None else lag.damping.xreplace(swap))
+        return StoredLagrangian(lag.q, lag.qd, lag.T.xreplace(swap), lag.V.xreplace(swap),
+                                lag.B.xreplace(swap),
+                                None if lag.damping is None else lag.damping.xreplace(swap))
 
     def mjcf(self, variant: str = "joint"):
         """The PyMJCF model of the description at these parameters (``mechanism.mjcf``)."""
