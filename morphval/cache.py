@@ -35,6 +35,7 @@ import contextlib
 import dataclasses
 import functools
 import hashlib
+import io
 import os
 import pathlib
 import pickle
@@ -46,7 +47,7 @@ import types
 #: the environment variable naming the directory (``off``: no cache)
 ENVIRONMENT = "MORPHVAL_CACHE"
 #: the entries' header: format name and version, then the payload's SHA-256
-MAGIC = b"morphval-cache 1\n"
+MAGIC = b"morphval-cache 2\n"
 #: the longest wait, in seconds, for another process computing the same entry
 WAIT = 1800.0
 #: the package whose source is part of every key
@@ -96,10 +97,16 @@ def versions() -> str:
 def canonical(x) -> str:
     """A deterministic text of ``x`` that two equal inputs share, in any process
     (module docstring); ``Unkeyable`` for a part with nothing but its identity."""
-    return _canonical(x, set())
+    return _canonical(x, set(), False)
 
 
-def _canonical(x, seen: set) -> str:
+def fingerprint(x) -> str:
+    """SHA-256 of ``canonical`` with every object's whole state (a dataclass's cached
+    properties too): what a value read back must match to be the value stored."""
+    return hashlib.sha256(_canonical(x, set(), True).encode()).hexdigest()
+
+
+def _canonical(x, seen: set, state: bool) -> str:
     if x is None or isinstance(x, (bool, int, float, complex, str, bytes)):
         return f"{type(x).__name__}:{x!r}"
     if type(x).__module__.split(".")[0] == "sympy":
@@ -109,7 +116,7 @@ def _canonical(x, seen: set) -> str:
     if id(x) in seen:  # a cycle (a class naming itself): its name is enough
         return f"cycle:{_name(x)}"
     seen = seen | {id(x)}
-    c = functools.partial(_canonical, seen=seen)
+    c = functools.partial(_canonical, seen=seen, state=state)
     if isinstance(x, (tuple, list)):
         return f"{type(x).__name__}({', '.join(map(c, x))})"
     if isinstance(x, (set, frozenset)):
@@ -136,6 +143,8 @@ def _canonical(x, seen: set) -> str:
         return f"code({x.co_code.hex()}, {c(x.co_consts)}, {c(x.co_names)})"
     if isinstance(x, types.SimpleNamespace):
         return f"namespace({c(vars(x))})"
+    if state and hasattr(x, "__dict__") and not callable(x):
+        return f"{_name(type(x))}({c(vars(x))})"
     if dataclasses.is_dataclass(x):
         fields = {f.name: getattr(x, f.name) for f in dataclasses.fields(x)}
         return f"{_name(type(x))}({c(fields)})"
@@ -183,15 +192,50 @@ def address(name: str, key) -> str:
 _MISSING = object()
 
 
+def _rebuilt(cls, args):
+    """The sympy expression ``cls(*args)`` exactly as it was: not evaluated again (which
+    could write -(a + b) as -a - b), nor taken from sympy's cache of evaluated ones."""
+    from sympy.core.operations import AssocOp
+
+    if issubclass(cls, AssocOp):
+        return cls._from_args(args)
+    try:
+        return cls(*args, evaluate=False)
+    except TypeError:
+        return cls(*args)
+
+
+class _Pickler(pickle.Pickler):
+    """Pickles a sympy expression as its class and arguments, to be ``_rebuilt`` (sympy's
+    own pickles are evaluated again when read)."""
+
+    def reducer_override(self, obj):
+        if "sympy" in sys.modules and type(obj).__module__.split(".")[0] == "sympy":
+            from sympy import Basic
+            from sympy.matrices import MatrixBase
+
+            if isinstance(obj, Basic) and obj.args and not isinstance(obj, MatrixBase):
+                return _rebuilt, (type(obj), obj.args)
+        return NotImplemented
+
+
+def _dumps(value) -> bytes:
+    buffer = io.BytesIO()
+    _Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(value)
+    return buffer.getvalue()
+
+
 def _read(path: pathlib.Path):
-    """The stored value, or ``_MISSING`` where the entry is absent or unreadable."""
+    """The stored value, or ``_MISSING`` where the entry is absent, unreadable, or not
+    read back as the value stored (its ``fingerprint``)."""
     try:
         data = path.read_bytes()
-        head, digest, payload = data[:len(MAGIC)], data[len(MAGIC):len(MAGIC) + 32], \
-            data[len(MAGIC) + 32:]
-        if head != MAGIC or hashlib.sha256(payload).digest() != digest:
+        n = len(MAGIC)
+        head, digest, print_, payload = data[:n], data[n:n + 32], data[n + 32:n + 96], data[n + 96:]
+        if head != MAGIC or hashlib.sha256(print_ + payload).digest() != digest:
             return _MISSING
-        return pickle.loads(payload)
+        value = pickle.loads(payload)
+        return value if fingerprint(value).encode() == print_ else _MISSING
     except Exception:  # absent, truncated, corrupt, or of classes since renamed
         return _MISSING
 
@@ -200,7 +244,7 @@ def _write(path: pathlib.Path, value) -> None:
     """Store ``value`` at ``path`` atomically; nothing where it cannot be (module docstring)."""
     tmp = None
     try:
-        payload = pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
+        payload = fingerprint(value).encode() + _dumps(value)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         with os.fdopen(fd, "wb") as f:
             f.write(MAGIC + hashlib.sha256(payload).digest() + payload)
