@@ -60,6 +60,7 @@ import numpy as np
 
 import controllers
 
+from . import cache
 from . import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
 from . import progress as bars
 from .sim import batch
@@ -305,8 +306,10 @@ def _bare_rollouts(system, runs, states: int) -> None:
 
 
 def _process(*args: str) -> None:
-    """Run ``python args`` to completion; a failure is the bench's error, not a timing."""
-    done = subprocess.run([sys.executable, *args], capture_output=True, text=True)
+    """Run ``python args`` to completion, the on-disk cache off (a timing is of the work,
+    not of reading a result an earlier repeat stored); a failure is the bench's error."""
+    done = subprocess.run([sys.executable, *args], capture_output=True, text=True,
+                          env={**os.environ, cache.ENVIRONMENT: "off"})
     if done.returncode != 0:
         raise RuntimeError(f"python {' '.join(args[:3])} ... exited {done.returncode}: "
                            f"{done.stderr.strip()[-500:]}")

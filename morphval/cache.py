@@ -15,11 +15,15 @@ so that any change to the input, to morphval's code or to sympy addresses anothe
 an old one is never read again. A key that cannot be written deterministically (an
 object with nothing but its identity to go by) is not cached: ``compute()`` runs.
 
-An entry is a pickle behind a header that holds its SHA-256; it is written to a temporary
-file in the cache directory and renamed into place (``os.replace``, atomic on one file
-system), so a reader sees a whole entry or none, whatever a writer's fate (``kill -9``
-included). An entry that cannot be read, is truncated, fails its checksum or does not
-unpickle is computed again and overwritten, silently; a directory that cannot be written
+An entry is a pickle behind a header that holds its SHA-256 and the ``fingerprint`` of the
+value stored; sympy expressions are pickled as class and arguments and rebuilt without
+being evaluated again (``_rebuilt``: sympy's own pickles are, and -(a + b) can come back
+as -a - b), and a value read back must have the stored fingerprint, so a hit is the
+derived value, expression for expression. It is written to a temporary file in the cache
+directory and renamed into place (``os.replace``, atomic on one file system), so a reader
+sees a whole entry or none, whatever a writer's fate (``kill -9`` included). An entry that
+cannot be read, is truncated, fails its checksum or its fingerprint or does not unpickle
+is computed again and overwritten, silently; a directory that cannot be written
 leaves the result uncached. While one process computes an entry it holds an advisory lock
 (``fcntl.flock``, released by the kernel when the process dies) on it, and another that
 asks for the same entry waits for the result rather than computing it too (up to
@@ -64,7 +68,7 @@ def directory() -> pathlib.Path | None:
     if where.lower() == "off":
         return None
     if where:
-        return pathlib.Path(where)
+        return pathlib.Path(where).expanduser()
     home = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return pathlib.Path(home) / "morphval"
 

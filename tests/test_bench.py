@@ -103,3 +103,14 @@ def test_derive_of_a_chain_is_timed_against_kanes_method(monkeypatch):
     monkeypatch.setattr(bench, "CHAIN_FILE", "raise SystemExit('no chain')\n")
     with pytest.raises(RuntimeError, match="exited"):
         bench.derive_chains(links=(2,))
+
+
+def test_timed_processes_run_with_the_cache_off(monkeypatch):
+    """A repeat of ``morphval derive`` would otherwise time reading what the first stored."""
+    import subprocess
+
+    seen = []
+    monkeypatch.setattr(subprocess, "run", lambda *a, env=None, **k: seen.append(env) or
+                        subprocess.CompletedProcess(a, 0, "", ""))
+    bench._process("-c", "pass")
+    assert seen[0]["MORPHVAL_CACHE"] == "off"

@@ -4,6 +4,7 @@ recomputed, concurrent writers and a killed one leave a whole entry, and
 ``MORPHVAL_CACHE=off`` bypasses it."""
 import os
 import pathlib
+import pickle
 import signal
 import subprocess
 import sys
@@ -55,6 +56,25 @@ def test_a_hit_is_the_stored_result_without_computing(where):
     assert again is not first and sp.srepr(again) == sp.srepr(first)
     cache.stored("test.hit", ("key", 2.5), compute)  # another key, another entry
     assert compute.runs == 2 and len(entries(where)) == 2
+
+
+def test_an_expression_is_read_back_as_it_was_built_not_evaluated_again(where):
+    """-(a + b) as the Christoffel symbols' factor_terms writes it: sympy's own pickle
+    reads it back as -a - b (a different sum of floats), the cache as it was."""
+    a, b = sp.symbols("a b", positive=True)
+    built = sp.Matrix([[sp.Mul(-1, sp.Add(a, b), evaluate=False)]])
+    assert sp.srepr(pickle.loads(pickle.dumps(built))) != sp.srepr(built)  # sympy's pickle
+    cache.stored("test.unevaluated", "key", lambda: built)
+    read = cache.stored("test.unevaluated", "key", lambda: pytest.fail("recomputed"))
+    assert sp.srepr(read) == sp.srepr(built)
+
+
+def test_a_value_read_back_unlike_the_stored_one_is_recomputed(where, monkeypatch):
+    compute = Counted(_matrix())
+    cache.stored("test.fingerprint", "key", compute)
+    monkeypatch.setattr(cache, "fingerprint", lambda value: "0" * 64)  # unlike what was stored
+    cache.stored("test.fingerprint", "key", compute)
+    assert compute.runs == 2
 
 
 def test_a_described_systems_analysis_from_the_cache_is_bitwise_the_derived_one(where, monkeypatch):

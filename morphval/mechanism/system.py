@@ -23,7 +23,8 @@
   morphed about the hanging lever without being told.
 
 Everything symbolic is derived on first use and cached, so that defining the
-classes (importing ``morphval.systems``) stays cheap. ``as_system`` is the
+classes (importing ``morphval.systems``) stays cheap; the derivations are also stored on
+disk (``morphval.cache``), so that every later process reads them instead. ``as_system`` is the
 plain case: no growth, no target.
 """
 from __future__ import annotations
