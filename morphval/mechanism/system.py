@@ -23,7 +23,8 @@
   morphed about the hanging lever without being told.
 
 Everything symbolic is derived on first use and cached, so that defining the
-classes (importing ``morphval.systems``) stays cheap. ``as_system`` is the
+classes (importing ``morphval.systems``) stays cheap; the derivations are also stored on
+disk (``morphval.cache``), so that every later process reads them instead. ``as_system`` is the
 plain case: no growth, no target.
 """
 from __future__ import annotations
@@ -35,6 +36,7 @@ from dataclasses import make_dataclass
 
 import numpy as np
 
+from .. import cache
 from ..errors import InputError
 from ..systems.base import Framing, GrowthFamily, Params, System, param, sympy_backend
 from . import mjcf as mjcf_mod
@@ -70,8 +72,11 @@ def derivation(mech: Mechanism):
 
 @functools.lru_cache(maxsize=None)
 def full_form(mech: Mechanism) -> dict:
-    """M, C (+ D), G, B of the derivation as sympy matrices in the parameter symbols."""
-    lag = derivation(mech)
+    """M, C (+ D), G, B of the derivation as sympy matrices in the parameter symbols (M, C
+    and G derived once for every process: ``checks.derivation.StoredLagrangian``)."""
+    from ..checks.derivation import stored
+
+    lag = stored(derivation(mech))
     return {"M": lag.mass_matrix, "C": lag.coriolis_matrix + lag.damping, "G": lag.gravity, "B": lag.B}
 
 
@@ -88,7 +93,12 @@ def gravity_parameter(mech: Mechanism) -> str:
 def analysis(cls) -> types.SimpleNamespace:
     """The dimensionless form of ``cls`` (a ``described`` class) in its morph coordinates:
     the groups, the coordinates (``limit.Coordinate``), the input factors and the
-    matrices M_n, C_n (+ D_n), G_n, B_n in the groups' symbols (module docstring)."""
+    matrices M_n, C_n (+ D_n), G_n, B_n in the groups' symbols (module docstring);
+    derived once for every process (``morphval.cache``, keyed by the class's content)."""
+    return cache.stored("mechanism.analysis", cls, functools.partial(_analysis, cls))
+
+
+def _analysis(cls) -> types.SimpleNamespace:
     import sympy as sp
 
     from ..systems.lagrange import Lagrangian, coordinates
@@ -199,14 +209,15 @@ class DescribedSystem(System):
 
     @classmethod
     def lagrangian(cls, p):
-        """The derivation (``derive.derive``) in the parameter symbols ``p``."""
-        from ..systems.lagrange import Lagrangian
+        """The derivation (``derive.derive``) in the parameter symbols ``p``, its terms
+        derived once for every process (``checks.derivation.StoredLagrangian``)."""
+        from ..checks.derivation import StoredLagrangian
 
         lag = derivation(cls.mechanism)
         swap = {s: getattr(p, n) for n, s in cls.mechanism.symbols().items()}
-        return Lagrangian(lag.q, lag.qd, lag.T.xreplace(swap), lag.V.xreplace(swap),
-                          lag.B.xreplace(swap),
-                          None if lag.damping is None else lag.damping.xreplace(swap))
+        return StoredLagrangian(lag.q, lag.qd, lag.T.xreplace(swap), lag.V.xreplace(swap),
+                                lag.B.xreplace(swap),
+                                None if lag.damping is None else lag.damping.xreplace(swap))
 
     def mjcf(self, variant: str = "joint"):
         """The PyMJCF model of the description at these parameters (``mechanism.mjcf``)."""
@@ -295,17 +306,23 @@ def _limits(cls, family: str):
 @functools.lru_cache(maxsize=None)
 def equilibria(cls, family: str):
     """The limit at every equilibrium and the stated target held to each (``verify``: a
-    ``Verdict``)."""
+    ``Verdict``; derived once for every process, ``morphval.cache``)."""
     from . import verify
 
-    return verify.verify(cls(), family, tuple(_limits(cls, family)))
+    return cache.stored("mechanism.equilibria", (cls, family), lambda: verify.verify(
+        cls(), family, tuple(_limits(cls, family))))
 
 
 @functools.lru_cache(maxsize=None)
 def _limit(cls, family: str):
     """The limit at the first equilibrium the stated target is verified at (the
     equilibria derived in turn, up to it): what every form, and so every command, uses;
-    an InputError naming the nearest miss where the target is the limit at none."""
+    an InputError naming the nearest miss where the target is the limit at none (derived
+    once for every process, ``morphval.cache``)."""
+    return cache.stored("mechanism.limit", (cls, family), functools.partial(_verified, cls, family))
+
+
+def _verified(cls, family: str):
     from . import verify
 
     system, seen, differences = cls(), [], []
