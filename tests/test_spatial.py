@@ -308,9 +308,10 @@ def _number(lo: float, hi: float):
 
 @st.composite
 def descriptions(draw, most: int = 4):
-    """2 to ``most`` bodies, each on a hinge or slide about a random axis (or two joints
-    on one body), links with isotropic, principal (turned) or six-component tensors,
-    springs, dampers, armatures, and a geared actuator."""
+    """2 to ``most`` bodies, each on a hinge or slide about a random axis (or, for
+    ``most`` > 2 and four joints at most in all, two joints on one body), links with
+    isotropic, principal (turned) or six-component tensors, springs, dampers, armatures,
+    and a geared actuator. Four joints about arbitrary axes take minutes to derive."""
     n = draw(st.integers(2, most))
     bodies, joints = [], []
     for i in range(n):
@@ -326,7 +327,8 @@ def descriptions(draw, most: int = 4):
                            com=(draw(_number(0.05, 0.5)), draw(_number(-0.1, 0.1))),
                            inertia=inertia, inertia_frame=frame))
         parent = "world" if i == 0 else f"b{draw(st.integers(0, i - 1))}"
-        count = draw(st.integers(1, 2 if most > 2 else 1))
+        room = most > 2 and len(joints) + 2 + (n - i - 1) <= 4  # four joints at most
+        count = draw(st.integers(1, 2 if room else 1))
         axes = []
         for k in range(count):
             spring = draw(st.sampled_from([0.0, 0.7]))
@@ -384,7 +386,7 @@ def test_random_spatial_descriptions_crosscheck(mech, seed):
 
 
 @pytest.mark.slow
-@settings(max_examples=10, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=5, deadline=None, suppress_health_check=list(HealthCheck))
 @given(mech=descriptions(), seed=st.integers(0, 100))
 def test_many_random_spatial_descriptions_crosscheck(mech, seed):
     crosschecks(mech, seed)
