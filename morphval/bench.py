@@ -45,7 +45,8 @@ reference it names.
   ``sympy.physics.mechanics``' ``KanesMethod`` (``KANE_CHAIN``) over the whole
   ``morphval derive`` of it (equations, dimensionless groups and form), with both
   times; ``grow_seconds``: that derive with the morph limit as L1 grows (``--grow L1``,
-  its every equilibrium), timed once.
+  its every equilibrium), timed once, and ``grow_ratio``: the issue's bar for it
+  (``DERIVE_GROW_BAR``, 10 s, set for five links) over that time (> 1: within the bar).
 """
 from __future__ import annotations
 
@@ -83,6 +84,8 @@ STARTUP_STATES = 1000
 STOCK_BARS = {"humanoid_CMU.xml": 30.0, "dog.xml": 60.0}
 #: the chains on a cart whose derivation ``derive_chains`` times (links)
 DERIVE_LINKS = (3, 4, 5)
+#: the bar for a whole ``morphval derive --grow L1`` of a cart with five links (s)
+DERIVE_GROW_BAR = 10.0
 #: the same chain's equations by ``KanesMethod``, as a user of sympy.physics.mechanics
 #: writes them: the cart on x, link i hinged at the previous tip at q_i about the plane's
 #: normal, its mass centre at L_i/2 with centroidal inertia I_i, gravity and the force F
@@ -352,7 +355,8 @@ def derive_chains(links=DERIVE_LINKS) -> dict:
                                      lambda: _process(*derive))
             t_grow = _timed(lambda: _process(*derive, "--grow", "L1"))
             out[str(n)] = {"seconds": t_derive, "kane_seconds": t_kane,
-                           "ratio": t_kane / t_derive, "grow_seconds": t_grow}
+                           "ratio": t_kane / t_derive, "grow_seconds": t_grow,
+                           "grow_ratio": DERIVE_GROW_BAR / t_grow}
     return out
 
 
@@ -429,10 +433,10 @@ def table(doc: dict) -> str:
                      f"(ratio {a['ratio']:.3f})")
     if "derive" in doc:
         lines += ["", f"{'derive, cart with n links':<28}{'derive s':>10}{'Kane s':>9}{'ratio':>8}"
-                      f"{'with limit s':>14}"]
+                      f"{'with limit s':>14}{'bar ratio':>11}"]
         for n, r in doc["derive"].items():
             lines.append(f"{n:<28}{r['seconds']:>10.2f}{r['kane_seconds']:>9.2f}{r['ratio']:>8.2f}"
-                         f"{r['grow_seconds']:>14.2f}")
+                         f"{r['grow_seconds']:>14.2f}{r['grow_ratio']:>11.2f}")
     if "peers" in doc:
         from . import peers as peer_bench
         lines += ["", peer_bench.table({**doc["peers_reference"], "peers": doc["peers"]})]

@@ -100,6 +100,7 @@ def test_derive_of_a_chain_is_timed_against_kanes_method(monkeypatch):
     r = doc["2"]
     assert 0 < r["kane_seconds"] and 0 < r["seconds"] and 0 < r["grow_seconds"]
     assert math.isclose(r["ratio"], r["kane_seconds"] / r["seconds"])
+    assert math.isclose(r["grow_ratio"], bench.DERIVE_GROW_BAR / r["grow_seconds"])
     monkeypatch.setattr(bench, "CHAIN_FILE", "raise SystemExit('no chain')\n")
     with pytest.raises(RuntimeError, match="exited"):
         bench.derive_chains(links=(2,))

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from ..errors import InputError, choice
-from ..systems.lagrange import Lagrangian, absolute_angles, coordinates
+from ..systems.lagrange import Lagrangian, Polynomials, absolute_angles, coordinates, lowered
 from . import units
 
 #: the base dimensions of mechanics, the rows of the dimension matrix
@@ -404,16 +404,34 @@ def trig_normal(expr):
     terms eightfold."""
     import sympy as sp
 
-    def lower(e):
-        n, x = int(e.exp), e.base.args[0]
-        return sp.sin(x) ** (n % 2) * (1 - sp.cos(x) ** 2) ** (n // 2)
-
     expr = sp.expand(sp.sympify(expr))
     if absolute_angles(expr):
         expr = sp.expand(sp.expand_trig(expr))
-    expr = expr.replace(lambda e: e.is_Pow and isinstance(e.base, sp.sin) and e.exp.is_Integer
-                        and e.exp >= 2, lower)
-    return sp.expand(expr)
+    if not any(isinstance(a.base, sp.sin) and a.exp.is_Integer and a.exp >= 2
+               for a in expr.atoms(sp.Pow)):
+        return expr
+    ring = Polynomials([expr])
+    return ring.expr(_sines_lowered(ring, ring.element(expr)))
+
+
+def trig_normal_element(ring: Polynomials, p):
+    """``trig_normal`` of an element ``p`` of ``ring``, the sines lowered in the ring."""
+    e = ring.expr(p)
+    if absolute_angles(e):
+        return trig_normal(e)
+    return ring.expr(_sines_lowered(ring, p))
+
+
+def _sines_lowered(ring: Polynomials, p):
+    """``p`` with every sin(x)^n, n >= 2, written sin(x)^(n mod 2) (1 - cos(x)^2)^(n div 2)."""
+    import sympy as sp
+
+    high = {k for monom in p.monoms() for k, n in enumerate(monom) if n >= 2}
+    for k in sorted(high):
+        s = ring.gens[k]
+        if isinstance(s, sp.sin):
+            p = lowered(ring, p, s, sp.cos(s.args[0]))
+    return p
 
 
 def in_groups(expr, substitution: dict, repeating, where: str):
@@ -520,4 +538,4 @@ def _input_unit(column, j: int, c, E0, sub, reference):
 __all__ = ["BASE", "COORDINATE_UNITS", "DimensionMatrix", "Dimensionless", "PiGroup",
            "default_repeating", "dimension_matrix", "dimensionless", "in_groups",
            "monomial_exponents", "pi_groups", "substitution", "system_parameters",
-           "system_repeating", "time_scale", "trig_normal"]
+           "system_repeating", "time_scale", "trig_normal", "trig_normal_element"]

@@ -57,8 +57,9 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import InputError, choice
-from ..systems.lagrange import Lagrangian, coordinates
-from .dimensions import Dimensionless, dimensionless, in_groups, pi_groups, trig_normal
+from ..systems.lagrange import Lagrangian, Polynomials, _absolute, coordinates
+from .dimensions import (Dimensionless, _sines_lowered, dimensionless, in_groups, pi_groups,
+                         trig_normal, trig_normal_element)
 
 #: the highest power of epsilon kept: orders are found up to it
 MAX_ORDER = 4
@@ -250,32 +251,49 @@ def as_text(x):
 # Expansions in epsilon
 def _is_zero(c) -> bool:
     """c == 0: its ``trig_normal`` form is 0, or it vanishes at a random point and simplifies
-    to 0 (a canonical form is decisive for polynomials in sines and cosines)."""
+    to 0 (a canonical form is decisive for polynomials in sines and cosines). The form
+    and the value at the point are computed in the ring of c's atoms
+    (``lagrange.Polynomials``)."""
     import numpy as np
     import sympy as sp
 
-    c = trig_normal(c)
-    if c == 0:
+    c = sp.sympify(c)
+    ring = Polynomials([c])
+    p = ring.element(c)
+    if _absolute(ring, p):
+        normal = trig_normal(ring.expr(p))
+        ring = Polynomials([normal])
+        p = ring.element(normal)
+    else:
+        p = _sines_lowered(ring, p)
+    if not p:
         return True
+    used = {k for monom in p.monoms() for k, n in enumerate(monom) if n}
+    free = set().union(*(ring.expanded[k].free_symbols for k in used))
     rng = np.random.default_rng(0)
-    point = {s: sp.Float(rng.uniform(0.5, 2.0)) for s in sorted(c.free_symbols, key=str)}
-    if abs(complex(c.xreplace(point).evalf())) > 1e-9:
+    point = {s: sp.Float(rng.uniform(0.5, 2.0)) for s in sorted(free, key=str)}
+    if abs(ring.value(p, point)) > 1e-9:
         return False
-    return sp.simplify(c) == 0
+    return sp.simplify(ring.expr(p)) == 0
 
 
-def _powers(expr):
-    """{k: c_k} of a Laurent polynomial in epsilon (None if ``expr`` is not one)."""
-    import sympy as sp
-
+def _powers(ring: Polynomials, p, free=()):
+    """{k: c_k} of an element ``p`` of ``ring`` that is a Laurent polynomial in epsilon
+    (epsilon and its inverse atoms of ``ring``), the c_k elements; None if epsilon is in
+    another atom ``p`` has (besides those of ``free``, left as they are)."""
     eps = epsilon()
+    used = {k for monom in p.monoms() for k, e in enumerate(monom) if e}
+    i, j = ring.index.get(eps), ring.index.get(1 / eps)
+    if any(eps in ring.gens[k].free_symbols for k in used - {i, j}
+           if ring.gens[k] not in free):
+        return None
     out = {}
-    for term in sp.Add.make_args(sp.expand(expr)):  # term by term: collect searched
-        c, k = term.as_coeff_exponent(eps)
-        if not k.is_Integer or eps in c.free_symbols:
-            return None
-        out.setdefault(int(k), []).append(c)
-    return {k: sp.Add(*c) for k, c in out.items()}
+    for monom, coeff in p.items():
+        k = (monom[i] if i is not None else 0) - (monom[j] if j is not None else 0)
+        rest = tuple(0 if m in (i, j) else e for m, e in enumerate(monom))
+        terms = out.setdefault(k, {})
+        terms[rest] = terms.get(rest, 0) + coeff
+    return {k: ring.ring(terms) for k, terms in out.items()}
 
 
 def _taylor(f, n: int):
@@ -293,26 +311,34 @@ def _taylor(f, n: int):
 
 
 def laurent(expr, upto: int = MAX_ORDER) -> dict:
-    """{k: c_k} with expr = sum_k c_k epsilon^k + O(epsilon^(upto + 1)), every c_k exact.
+    """{k: c_k} with expr = sum_k c_k epsilon^k + O(epsilon^(upto + 1)), every c_k exact
+    (in ``trig_normal`` form).
 
     sin and cos of an argument linear in epsilon become Taylor polynomials deep
     enough for the most negative power outside them (module docstring); anything
-    else falls back to sympy's ``series``.
+    else falls back to sympy's ``series``. The expansion and the collection by powers
+    of epsilon are the arithmetic of the ring of the atoms (``lagrange.Polynomials``).
     """
     import sympy as sp
 
     eps = epsilon()
     expr = sp.sympify(expr)
     trig = [f for f in expr.atoms(sp.sin, sp.cos) if eps in f.free_symbols]
-    plain = _powers(expr.xreplace({f: sp.Dummy() for f in trig}))
+    ring = Polynomials([expr])
+    plain = _powers(ring, ring.element(expr), trig)
     if plain is None or any(sp.diff(f.args[0], eps, 2) != 0 for f in trig):
-        out = _powers(sp.series(expr, eps, 0, upto + 1).removeO())
+        expr = sp.series(expr, eps, 0, upto + 1).removeO()
+        ring = Polynomials([expr])
+        out = _powers(ring, ring.element(expr))
     else:
         n = max(upto - min(plain, default=0), 0)
-        out = _powers(expr.xreplace({f: _taylor(f, n) for f in trig}))
+        taylor = {f: _taylor(f, n) for f in trig}
+        ring = Polynomials([expr, *taylor.values()])
+        images = {f: ring.element(x) for f, x in taylor.items()}
+        out = _powers(ring, ring.element(expr, images))
     if out is None:
         raise InputError("family", f"the equations are no Laurent series in epsilon: {expr}")
-    out = {k: trig_normal(c) for k, c in out.items() if k <= upto}
+    out = {k: trig_normal_element(ring, c) for k, c in out.items() if k <= upto}
     return {k: c for k, c in out.items() if c != 0}
 
 
@@ -512,7 +538,7 @@ def _expanded(dim: Dimensionless, growth: dict, coords, q, qd, sub):
     constant = sum((c * eps ** k for k, c in V.items() if k < 0 and not c.free_symbols & state), 0)
     V = sum((c * eps ** k for k, c in V.items()), 0) - constant
     T = _truncate(dim.T.xreplace(growth).xreplace(sub))
-    return Lagrangian(q, qd, T, V, B, damping), constant, factors
+    return Lagrangian(q, qd, T, V, B, damping, tidy=False), constant, factors
 
 
 def _split(matrix):
