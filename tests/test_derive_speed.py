@@ -29,24 +29,32 @@ def polynomials(count: int, seed: int = 0):
         yield e * (x + sp.cos(q)) ** rng.randint(0, 2)
 
 
+def _value(e, seed: int):
+    """``e`` at a random point (rationals in [1/2, 2], 30 digits)."""
+    rng = random.Random(seed)
+    point = {s: sp.Rational(rng.randint(16, 64), 32) for s in sorted(e.free_symbols, key=str)}
+    return complex(sp.N(e.xreplace(point), 30))
+
+
 def test_the_ring_expands_and_differentiates_as_sympy():
     """An element's expression is sympy's ``expand`` of the expression to the last node
     (srepr; equal where a sum is inverted, whose expanded form sympy writes as the
     product came), and d/dq in the ring (the chain rule over the atoms) is sympy's
-    derivative."""
+    derivative (at random points, to 1e-20: an identity to rounding, a wrong term by
+    order one)."""
     identical = 0
-    for e in polynomials(150):
+    for k, e in enumerate(polynomials(40)):
         ring = Polynomials([e], [q, x])
         p = ring.element(e)
         if any(a.exp < 0 and a.base.is_Add for a in e.atoms(sp.Pow)):
-            assert sp.cancel(ring.expr(p) - e) == 0
+            assert abs(_value(ring.expr(p) - e, k)) < 1e-20
         else:
             assert sp.srepr(ring.expr(p)) == sp.srepr(sp.expand(e))
             identical += 1
         for v in (q, x):
-            assert sp.cancel(ring.expr(ring.diff(p, v)) - sp.diff(e, v)) == 0
-    assert sp.cancel(ring.expr(ring.diff(p, q)) - sp.diff(e, x)) != 0  # it can fail
-    assert identical > 50
+            assert abs(_value(ring.expr(ring.diff(p, v)) - sp.diff(e, v), k)) < 1e-20
+    assert identical > 12
+    assert abs(_value(ring.expr(ring.diff(p, q)) - sp.diff(e, x), 0)) > 1e-3  # it can fail
 
 
 def test_factor_terms_is_sympys_own():

@@ -30,7 +30,15 @@ thesis's numbers were always computed from; a large one has M read off the quadr
 form term by term (``quadratic_form``), simplified exactly and cheaply by ``tidy`` where
 the structure is known (polynomials in the parameters, the rates and the sines and
 cosines of the coordinates; ``simplify`` took minutes on a cart with five links), and
-C q' by the Christoffel symbols of M (``velocity_terms``), never differentiating T.
+C q' by the Christoffel symbols of M (``velocity_terms``), never differentiating T. The
+large path's algebra is done in the polynomial ring of the expressions' atoms
+(``Polynomials``: sympy's sparse ``PolyRing``, where expanding and differentiating are
+operations on dictionaries of exponents), whose expressions are sympy's ``expand``'s to
+the last node, and ``tidy``'s ``factor_terms`` is computed on the exponents
+(``_factor_terms``, sympy's very expression): a cart with five links is derived, made
+dimensionless and printed in 1.5 s where it took 3 s, its morph limit in 6 s where it
+took 13 s (one process, the machine as loaded); ``mechanism.limit``'s Laurent expansions
+in epsilon use the same ring.
 Only sympy is needed, imported by the functions that need it, so that finding the
 systems stays light.
 """
