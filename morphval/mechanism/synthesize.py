@@ -409,20 +409,11 @@ def _classes(tmech, tref, mech, grows, renaming, signs, star, order, name):
     target = renamed(tmech, mech, renaming)
     L, m = renaming[tref[0]], renaming[tref[1]]
     T = described(target, name=f"{name}_target", reference_length=L, reference_mass=m)
-    extra = {} if _has_cart(tmech) else {"target_params": _shared_params}
     C = described(mech, name=name, reference_length=L, reference_mass=m, grow=grows,
                   families=(growth(FAMILY, grows, f"{grows} grows, every other parameter held",
                                    order),),
-                  target=T, target_signs=signs, star=star, **extra)
+                  target=T, target_signs=signs, star=star)
     return C, T
-
-
-def _shared_params(self, family=None):
-    """A target without a cart (the ball and beam): the parameters it shares by name, and
-    no cart mass (``DescribedSystem.target_params`` adds the limit's ``m_c`` wherever the
-    lever leaves one, which such a target has no parameter for)."""
-    values = self.params.asdict()
-    return self.target.Params(**{n: values[n] for n in self.target.Params.names() if n in values})
 
 
 def _matches(job) -> dict:

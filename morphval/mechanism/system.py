@@ -282,11 +282,13 @@ class DescribedSystem(System):
 
     def target_params(self, family=None):
         """The target's parameters: those it shares by name, and the cart mass ``m_c`` the
-        limit leaves (``limit.CartMass``) under ``family``."""
+        limit leaves (``limit.CartMass``) under ``family``, where the target has one (a ball
+        and beam has none)."""
         values = self.params.asdict()
-        shared = {n: values[n] for n in self.target.Params.names() if n in values}
+        names = self.target.Params.names()
+        shared = {n: values[n] for n in names if n in values}
         lim = _limit(type(self), self.family(family))
-        if lim.cart_masses:
+        if lim.cart_masses and CART_MASS in names:
             mass = lim.cart_masses[0].mass
             symbols = self.mechanism.symbols()
             shared[CART_MASS] = float(mass.xreplace({symbols[n]: v for n, v in values.items()}))
