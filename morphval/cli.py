@@ -143,14 +143,14 @@ def run_verdict(command: str, traj) -> int:
 def cmd_model(args) -> int:
     from .systems.mjcf_util import compile_model, xml
 
-    if args.output:
+    if args.output is not None:
         E.output_file("-o", args.output, (".xml",))
     system = make_system(args.system, args.set)
     system.check_variant(args.variant)
     root = system.mjcf(args.variant)
     compile_model(root)  # a model that does not compile is never written
     text = xml(root)
-    if args.output:
+    if args.output is not None:
         with whole_or_none(args.output), open(args.output, "w") as f:
             f.write(text)
         progress(f"wrote {args.output} ({system.name}, {args.variant})")
@@ -363,7 +363,7 @@ def cmd_simulate(args) -> int:
     import controllers
     from .sim.simulate import simulate
 
-    if args.out:
+    if args.out is not None:
         E.output_file("--out", args.out, (".csv", ".npz"))
     every = E.integer("--every", args.every, lo=1)
     system = make_system(args.system, args.set)
@@ -375,7 +375,7 @@ def cmd_simulate(args) -> int:
                     controller=controller, q0=q0, qd0=qd0, duration=args.duration,
                     hold=args.hold, stages=args.stages, integrator=args.integrator,
                     timestep=args.timestep)
-    if args.out:
+    if args.out is not None:
         with whole_or_none(args.out):
             traj.save(args.out)
     judged = judge_law(traj)

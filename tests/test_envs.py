@@ -123,7 +123,8 @@ def test_timing_and_tasks():
     gamma = env.physics.scaling.gamma
     assert env.control_timestep() == pytest.approx(0.05 * gamma, rel=1e-12)
     assert env.physics.timestep() == pytest.approx(0.005 * gamma, rel=1e-12)
-    assert [n for n in SYSTEMS if "swingup" not in envs.tasks(n)] == ["ball_beam", "ball_arc"]
+    hung = ["bridge_crane", "tower_crane"]  # cranes balance hanging: nothing to swing up to
+    assert [n for n in SYSTEMS if "swingup" not in envs.tasks(n)] == ["ball_beam", "ball_arc"] + hung
 
 
 @pytest.mark.parametrize("name", ["rotary_pendulum", "pendubot", "three_link"])

@@ -293,12 +293,13 @@ def test_a_planar_file_whose_bias_vanishes(tmp_path):
 
 def test_a_planar_file_below_the_inertia_floor_goes_to_the_numeric_path(tmp_path):
     """The planar reader takes the file but its description bounds an inertia to
-    [1e-9, 1e15] kg m^2: the description's refusal sends the file to the numeric path,
-    as the reader's own do (it was an InputError, exit 2)."""
+    [1e-9, 1e15] kg m^2 (one that is not negligible, above 1e-11 of its m size^2): the
+    description's refusal sends the file to the numeric path, as the reader's own do (it
+    was an InputError, exit 2)."""
     path = tree_file(tmp_path, """<inertial pos="0 0 0" mass="1" diaginertia="2 2 2"/>
       <body name="b1" pos="0 0 1">
         <joint name="b1_hinge0" type="hinge" axis="0 1 0"/>
-        <inertial pos="0 0 -0.5" mass="1" diaginertia="2e-13 2e-13 2e-13"/>
+        <inertial pos="0 0 -0.5" mass="1" diaginertia="2e-10 2e-10 2e-10"/>
       </body>""")
     doc = crosscheck_file(path, states=3, seed=0)
     assert doc["path"] == "numeric" and doc["passed"] is True, doc

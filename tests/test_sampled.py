@@ -149,7 +149,10 @@ def test_the_reports_section_fails_with_any_law_that_fails(monkeypatch, tmp_path
     monkeypatch.setattr(sampled, "sampled_data",
                         lambda name: seen.append(name) or {**good, "system": name})
     lines, ok = report.sampled_markdown(str(tmp_path))
-    assert ok and seen == ["cart_pole", "rotary_pendulum", "pendubot", "two_link"]
+    spatial = {"bridge_crane", "tower_crane", "cart_spherical_pendulum",
+               "rotary_spherical_pendulum", "cart_furuta_pole", "furuta"}  # their LQR
+    assert ok and seen[:4] == ["cart_pole", "rotary_pendulum", "pendubot", "two_link"]
+    assert set(seen[4:]) == spatial and len(seen) == 4 + len(spatial)
     doc = json.loads((tmp_path / "sampled.json").read_text())
     assert [d["system"] for d in doc["sampled_data"]] == seen and doc["passed"]
     monkeypatch.setattr(sampled, "sampled_data", lambda name: {

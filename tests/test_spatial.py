@@ -320,7 +320,7 @@ def descriptions(draw, most: int = 4):
         name = f"b{i}"
         kind = draw(st.sampled_from(["iso", "principal", "six"]))
         A, B = draw(_number(0.01, 0.1)), draw(_number(0.01, 0.1))
-        C = draw(_number(abs(A - B) + 0.01, A + B))
+        C = draw(_number(abs(A - B) + 0.01, 0.99 * (A + B)))  # inside MuJoCo's A + B >= C
         inertia = {"iso": A, "principal": (A, B, C), "six": (A + B, A + C, B + C,
                                                              0.2 * A, -0.1 * B, 0.05 * C)}[kind]
         frame = draw(st.tuples(*[st.integers(-3, 3)] * 4).filter(any)) if kind == "principal" \
@@ -379,6 +379,7 @@ def crosschecks(mech: Mechanism, seed: int, sampled: int = 0) -> None:
         assert numeric.check(plant.model, states=3, seed=seed)["passed"] is True
 
 
+@pytest.mark.slow  # 150 s for two draws on two cores: spatial derivations of random axes
 @settings(max_examples=2, deadline=None, suppress_health_check=list(HealthCheck))
 @given(mech=descriptions(most=2), seed=st.integers(0, 100))
 def test_random_spatial_descriptions_crosscheck(mech, seed):

@@ -23,11 +23,12 @@ from ..system import described, growth
 CartFurutaPole = described(examples.CART_FURUTA_POLE, name="cart_furuta_pole",
                            title="cart-pole with a rigid pendulum", section="7.2.6",
                            reference_length="l", reference_mass="m_p",
-                           default_controller="lqr")
+                           default_controller="lqr", closed_loop_state=(0.0, 0.4))
 
 Furuta = described(
     examples.FURUTA, name="furuta", title="rotary pendulum with full inertia tensors",
     section="7.2.6", reference_length="l", reference_mass="m_p", grow="R",
     families=(growth("fixed", "R", "R grows, every other parameter held", 2),),
-    target=CartFurutaPole, default_controller="lqr")
+    target=CartFurutaPole, default_controller="lqr",
+    closed_loop_state=(0.0, 0.4))
 FurutaParams, CartFurutaPoleParams = Furuta.Params, CartFurutaPole.Params

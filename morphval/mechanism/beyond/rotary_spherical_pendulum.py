@@ -26,13 +26,14 @@ from ..system import described, growth
 CartSphericalPendulum = described(
     examples.CART_SPHERICAL_PENDULUM, name="cart_spherical_pendulum",
     title="cart with a spherical pendulum", section="7.2.5", reference_length="l",
-    reference_mass="m_p", default_controller="lqr")
+    reference_mass="m_p", default_controller="lqr", closed_loop_state=(0.0, 0.4, 0.3))
 
 RotarySphericalPendulum = described(
     examples.ROTARY_SPHERICAL_PENDULUM, name="rotary_spherical_pendulum",
     title="rotary spherical pendulum", section="7.2.5", reference_length="l",
     reference_mass="m_p", grow="R",
     families=(growth("fixed", "R", "R grows, every other parameter held", 1),),
-    target=CartSphericalPendulum, default_controller="lqr")
+    target=CartSphericalPendulum, default_controller="lqr",
+    closed_loop_state=(0.0, 0.4, 0.3))
 RotarySphericalPendulumParams = RotarySphericalPendulum.Params
 CartSphericalPendulumParams = CartSphericalPendulum.Params

@@ -20,11 +20,12 @@ from ..system import described, growth
 
 BridgeCrane = described(examples.BRIDGE_CRANE, name="bridge_crane", title="bridge crane",
                         section="7.2.4", reference_length="l", reference_mass="m_p",
-                        default_controller="lqr")
+                        default_controller="lqr", closed_loop_state=(0.0, 0.0, 0.4, 0.3))
 
 TowerCrane = described(
     examples.TOWER_CRANE, name="tower_crane", title="tower crane", section="7.2.4",
     reference_length="l", reference_mass="m_p", grow="R",
     families=(growth("fixed", "R", "R grows, every other parameter held", 1),),
-    target=BridgeCrane, default_controller="lqr")
+    target=BridgeCrane, default_controller="lqr",
+    closed_loop_state=(0.0, 0.0, 0.4, 0.3))
 TowerCraneParams, BridgeCraneParams = TowerCrane.Params, BridgeCrane.Params
