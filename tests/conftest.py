@@ -47,3 +47,15 @@ def pytest_unconfigure(config):
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def registered(classes):
+    """The requesting module's ``classes`` (name -> System class) registered for one test,
+    ``SYSTEMS`` restored afterwards."""
+    saved = dict(S.SYSTEMS)
+    for cls in classes.values():
+        S.register(cls)
+    yield classes
+    S.SYSTEMS.clear()
+    S.SYSTEMS.update(saved)

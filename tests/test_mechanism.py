@@ -102,17 +102,6 @@ def classes():
     return {name: as_system(m) for name, m in MECHANISMS.items()}
 
 
-@pytest.fixture
-def registered(classes):
-    """The described systems registered, ``SYSTEMS`` restored afterwards."""
-    saved = dict(S.SYSTEMS)
-    for cls in classes.values():
-        S.register(cls)
-    yield classes
-    S.SYSTEMS.clear()
-    S.SYSTEMS.update(saved)
-
-
 # ---- (a) MuJoCo against the derivation ------------------------------------
 @pytest.mark.parametrize("name", list(MECHANISMS))
 def test_mujoco_agrees_with_derivation(registered, name):

@@ -79,17 +79,6 @@ def classes():
     return {name: as_system(m) for name, m in KINDS.items()}
 
 
-@pytest.fixture
-def registered(classes):
-    """The spatial demos registered, ``SYSTEMS`` restored afterwards."""
-    saved = dict(S.SYSTEMS)
-    for cls in classes.values():
-        S.register(cls)
-    yield classes
-    S.SYSTEMS.clear()
-    S.SYSTEMS.update(saved)
-
-
 # ---- (a) each kind against MuJoCo and the numeric tree -------------------------
 @pytest.mark.parametrize("name", list(KINDS))
 def test_each_kind_crosschecks_against_mujoco(name):
