@@ -220,11 +220,61 @@ def test_no_gl_context_is_a_clear_runtime_error(monkeypatch):
     def broken(*args, **kwargs):
         raise mujoco.FatalError("gladLoadGL error")
 
-    monkeypatch.setattr(mujoco, "Renderer", broken)
+    # MuJoCo's context is made on every renderer (the thread's GL context only once)
+    monkeypatch.setattr(mujoco, "MjrContext", broken)
     model = mujoco.MjModel.from_xml_string("<mujoco/>")
     with pytest.raises(RuntimeError, match="OpenGL context"):
         C.make_renderer(model, 16, 16)
     assert C.gl_available() is False
+
+
+def test_views_share_the_threads_gl_context_and_draw_as_mujocos_renderer(gl):
+    """Every view renders in its thread's one GL context (``mujoco.Renderer`` opened one per
+    renderer: ~0.18 CPU s each on llvmpipe) and draws what ``mujoco.Renderer`` draws, pixel
+    for pixel, RGB and segmentation, also from a second thread (its own context)."""
+    import threading
+
+    import mujoco
+
+    from morphval.output import offscreen
+
+    def draw(view, cam):
+        view.renderer.update_scene(view.data, cam, view._option)
+        return view.render(cam), view.renderer.segmentation()
+
+    views = [C.SystemView(SYSTEMS[n](), "joint", W, H) for n in ("pendubot", "ball_arc")]
+    try:
+        for view in views:
+            q = np.full(len(view.system.coordinates), 0.3)
+            cam = view.plan_camera(q[None]).cameras[0]
+            view.set_state(q)
+            image, seg = draw(view, cam)
+            assert view.renderer._gl is views[0].renderer._gl is offscreen._context()
+            with mujoco.Renderer(view.model, H, W) as theirs:
+                theirs.update_scene(view.data, camera=cam)
+                theirs.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+                theirs.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+                assert np.array_equal(image, theirs.render())
+                theirs.enable_segmentation_rendering()
+                assert np.array_equal(seg, theirs.render())
+            assert len(np.unique(seg[..., 0])) >= 3  # sky and at least two geoms
+            other = {}
+
+            def elsewhere(view=view, cam=cam):
+                with C.SystemView(view.system, "joint", W, H) as v:
+                    v.plan_camera(q[None])
+                    v.set_state(q)
+                    other["drawn"], other["gl"] = draw(v, cam), v.renderer._gl
+
+            thread = threading.Thread(target=elsewhere)
+            thread.start()
+            thread.join()
+            assert other["gl"] is not view.renderer._gl
+            assert np.array_equal(other["drawn"][0], image)
+            assert np.array_equal(other["drawn"][1], seg)
+    finally:
+        for view in views:
+            view.close()
 
 
 # ---- a run that stops early is shown for the whole duration asked for ----------

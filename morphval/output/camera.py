@@ -80,6 +80,7 @@ from ..errors import InputError  # noqa: E402
 from ..sim.plant import reduction  # noqa: E402
 from ..systems import System  # noqa: E402
 from ..systems import mjcf_util as mu  # noqa: E402
+from .offscreen import Renderer  # noqa: E402
 
 
 class RenderUnavailable(RuntimeError):
@@ -283,7 +284,7 @@ class SystemView:
                         and m.geom_bodyid[g] == 0]
         self.data = mujoco.MjData(m)
         self.J = reduction(m, self.n) if variant == "joint" else None
-        self._renderer = self._segmenter = None
+        self._renderer = None
 
     # ---- state -----------------------------------------------------------
     def set_state(self, q, qd=None) -> None:
@@ -470,7 +471,7 @@ class SystemView:
 
     # ---- rendering ---------------------------------------------------------
     @property
-    def renderer(self) -> mujoco.Renderer:
+    def renderer(self) -> Renderer:
         if self._renderer is None:
             self._renderer = make_renderer(self.model, self.height, self.width)
             self._option = mujoco.MjvOption()
@@ -479,7 +480,7 @@ class SystemView:
     def render(self, cam: mujoco.MjvCamera) -> np.ndarray:
         """The current state through ``cam``: height x width x 3 uint8."""
         renderer = self.renderer
-        renderer.update_scene(self.data, camera=cam, scene_option=self._option)
+        renderer.update_scene(self.data, cam, self._option)
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         return renderer.render()
@@ -487,19 +488,16 @@ class SystemView:
     def segmentation(self, cam: mujoco.MjvCamera) -> np.ndarray:
         """The current state through ``cam`` as the id of the body each pixel shows
         (height x width ints; -1: sky or no geom)."""
-        if self._segmenter is None:
-            self._segmenter = make_renderer(self.model, self.height, self.width)
-            self._segmenter.enable_segmentation_rendering()
-        self._segmenter.update_scene(self.data, camera=cam)
-        ids, types = np.moveaxis(self._segmenter.render(), -1, 0)
+        renderer = self.renderer
+        renderer.update_scene(self.data, cam, self._option)
+        ids, types = np.moveaxis(renderer.segmentation(), -1, 0)
         geom = (types == mujoco.mjtObj.mjOBJ_GEOM) & (ids >= 0)
         return np.where(geom, self.model.geom_bodyid[np.where(geom, ids, 0)], -1)
 
     def close(self) -> None:
-        for name in ("_renderer", "_segmenter"):
-            if getattr(self, name) is not None:
-                getattr(self, name).close()
-                setattr(self, name, None)
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     def __enter__(self):
         return self
@@ -508,10 +506,11 @@ class SystemView:
         self.close()
 
 
-def make_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
-    """``mujoco.Renderer``, or RenderUnavailable saying why no GL context exists."""
+def make_renderer(model: mujoco.MjModel, height: int, width: int) -> Renderer:
+    """An offscreen ``Renderer`` in the thread's GL context (``offscreen``), or
+    RenderUnavailable saying why no GL context exists."""
     try:
-        return mujoco.Renderer(model, height, width)
+        return Renderer(model, height, width)
     except Exception as exc:  # EGL/OSMesa/GLFW failures come as many types
         backend = os.environ.get("MUJOCO_GL", "(unset)")
         raise RenderUnavailable(
