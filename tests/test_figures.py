@@ -56,8 +56,14 @@ def data_axes(fig):
     return [ax for ax in fig.axes if ax.get_visible() and ax.axison]
 
 
+def lay_out(fig):
+    """Lay the figure out as a draw does (ticks, layout engine, text placed and measured),
+    rasterizing nothing: what these checks read is the layout, not pixels."""
+    fig.draw_without_rendering()
+
+
 def assert_labelled(fig):
-    fig.canvas.draw()
+    lay_out(fig)
     for ax in data_axes(fig):
         for label in (ax.get_xlabel(), ax.get_ylabel()):
             if ax.get_xlabel() == "" and label == "":  # a shared x axis above the bottom row
@@ -73,7 +79,7 @@ def legends(fig):
 
 
 def assert_legends_legible_and_off_the_data(fig):
-    fig.canvas.draw()
+    lay_out(fig)
     renderer = fig.canvas.get_renderer()
     found = legends(fig)
     assert found, "no legend"
@@ -288,7 +294,7 @@ def saved(monkeypatch):
 
 
 def assert_titles_inside(fig):
-    fig.canvas.draw()
+    lay_out(fig)
     renderer = fig.canvas.get_renderer()
     found = figures.titles(fig)
     assert found
@@ -318,7 +324,7 @@ def test_study_plot_shows_both_errors_and_its_legend_covers_no_point(saved, tmp_
 
     ST.plot(_study_doc(), str(tmp_path / "study.png"))
     fig = saved[0]
-    fig.canvas.draw()
+    lay_out(fig)
     renderer = fig.canvas.get_renderer()
     ax = data_axes(fig)[0]
     lines = {line.get_label(): line for line in ax.lines}

@@ -193,12 +193,14 @@ FIT_ROUNDS = 8
 
 def fit_titles(fig) -> None:
     """Break each title wider than the figure at spaces until it fits (a study plot's
-    one-line title ran off the right edge). One draw per round places every title (a
-    layout engine moves the axes, and their titles, each time); a round rewraps those
-    that overflow, until none does (at most ``FIT_ROUNDS``)."""
+    one-line title ran off the right edge). One layout per round places every title (a
+    layout engine moves the axes, and their titles, each time): a draw without
+    rendering, which lays out and measures text as a draw does but rasterizes nothing
+    (half a draw's cost); a round rewraps those that overflow, until none does (at
+    most ``FIT_ROUNDS``)."""
     renderer = fig.canvas.get_renderer()
     for _ in range(FIT_ROUNDS):
-        fig.canvas.draw()
+        fig.draw_without_rendering()
         wide = [t for t in titles(fig) if not _inside(t.get_window_extent(renderer), fig)]
         if not wide:
             return
