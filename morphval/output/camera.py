@@ -491,7 +491,8 @@ class SystemView:
         renderer = self.renderer
         renderer.update_scene(self.data, cam, self._option)
         ids, types = np.moveaxis(renderer.segmentation(), -1, 0)
-        geom = (types == mujoco.mjtObj.mjOBJ_GEOM) & (ids >= 0)
+        # a plain int: numpy compares an array with MuJoCo's enum object by object
+        geom = (types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
         return np.where(geom, self.model.geom_bodyid[np.where(geom, ids, 0)], -1)
 
     def close(self) -> None:
