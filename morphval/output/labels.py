@@ -18,7 +18,10 @@ def font(height: int):
         return ImageFont.load_default()
 
 
+@functools.lru_cache(maxsize=4096)
 def text_width(text: str, font) -> float:
+    """Pixels ``text`` takes, with a margin (remembered: ``wrap`` measures the same
+    headline's words on every frame)."""
     from PIL import Image, ImageDraw
 
     return ImageDraw.Draw(Image.new("RGB", (8, 8))).textlength(text, font=font) + 2
