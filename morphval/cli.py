@@ -23,11 +23,10 @@ import select
 import signal
 import sys
 import warnings
+from typing import TYPE_CHECKING
 
-from . import errors as E
-from . import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
-from . import progress as P
-from . import systems as S
+if TYPE_CHECKING:  # the annotations' name; the package loads when a command runs (main)
+    from .systems import System
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 #: what a shell reports for a process a signal stopped: 128 + the signal's number
@@ -74,7 +73,9 @@ def parse_values(text: str | None) -> list[float] | None:
     return values
 
 
-def make_system(name: str, assignments) -> S.System:
+def make_system(name: str, assignments) -> System:
+    from . import systems as S
+
     try:
         return S.get(name, **parse_assignments(assignments, "--set"))
     except ValueError as exc:  # ParameterError, or an unknown name
@@ -82,6 +83,8 @@ def make_system(name: str, assignments) -> S.System:
 
 
 def check_names(names):
+    from . import systems as S
+
     for name in names or []:
         try:
             S.lookup(name)
@@ -92,6 +95,8 @@ def check_names(names):
 
 def load_system_files(paths) -> list:
     """``--system-file``: register the systems (and laws) each file defines; returns them."""
+    from . import systems as S
+
     loaded = []
     for path in paths or []:
         try:
@@ -117,6 +122,8 @@ def whole_or_none(path: str):
 
 
 def emit(doc, as_json: bool, text: str) -> None:
+    from . import errors as E
+
     if as_json:
         print(json.dumps(E.jsonable(doc), indent=1, allow_nan=False))
     else:
@@ -124,6 +131,8 @@ def emit(doc, as_json: bool, text: str) -> None:
 
 
 def progress(message: str) -> None:
+    from . import progress as P
+
     P.note(message)
 
 
@@ -141,6 +150,7 @@ def run_verdict(command: str, traj) -> int:
 # ---------------------------------------------------------------------------
 # commands
 def cmd_model(args) -> int:
+    from . import errors as E
     from .systems.mjcf_util import compile_model, xml
 
     if args.output is not None:
@@ -160,6 +170,8 @@ def cmd_model(args) -> int:
 
 
 def cmd_crosscheck(args) -> int:
+    from . import errors as E
+    from . import systems as S
     from .checks import crosscheck
 
     E.integer("--states", args.states, lo=1, hi=MAX_STATES)
@@ -187,6 +199,7 @@ def crosscheck_engine(args) -> int:
     a failure)."""
     import importlib
 
+    from . import systems as S
     from .checks import engines
 
     engine = importlib.import_module(f".checks.{args.engine}", __package__)
@@ -276,6 +289,7 @@ def crosscheck_stock(args) -> int:
 
 
 def cmd_derive(args) -> int:
+    from . import systems as S
     from .mechanism import from_mjcf, summary
 
     if (args.system is None) == (args.mjcf is None):
@@ -343,7 +357,7 @@ def cmd_errata(args) -> int:
     return EXIT_OK
 
 
-def parse_initial(system: S.System, form: str, items):
+def parse_initial(system: System, form: str, items):
     """--ic NAME=VALUE (a coordinate of the form) or NAME_dot=VALUE (its rate)."""
     coords = system.form_coordinates(form)
     q, qd = [0.0] * len(coords), [0.0] * len(coords)
@@ -360,8 +374,7 @@ def cmd_simulate(args) -> int:
     """``simulate``: one rollout; with a law, also its verdict (``studies.verdict``) and
     the final distance to the goal. Exit 1 when the run did not end ok, or when a law
     ran and did not stabilize (the law failed: a run can be valid and the law useless)."""
-    import controllers
-    from .sim.simulate import simulate
+    from . import errors as E
 
     if args.out is not None:
         E.output_file("--out", args.out, (".csv", ".npz"))
@@ -369,6 +382,9 @@ def cmd_simulate(args) -> int:
     system = make_system(args.system, args.set)
     system.check_form(args.form)
     q0, qd0 = parse_initial(system, args.form, args.ic)
+    import controllers  # after the input's checks: a bad one is said before MuJoCo loads
+    from .sim.simulate import simulate
+
     controller = (controllers.make(args.controller, system, args.form)
                   if args.controller is not None else None)
     traj = simulate(system, form=args.form, engine=args.engine, variant=args.variant,
@@ -458,6 +474,7 @@ def goal_text(traj, goal) -> str:
 
 
 def cmd_scenario(args) -> int:
+    from . import errors as E
     from .studies import scenarios
 
     table = scenarios.by_name()
@@ -472,6 +489,7 @@ def cmd_scenario(args) -> int:
 
 
 def cmd_study(args) -> int:
+    from . import errors as E
     from .studies import study
 
     check_names([args.system])
@@ -490,6 +508,7 @@ def cmd_study(args) -> int:
 
 
 def cmd_lqr(args) -> int:
+    from . import errors as E
     import os
 
     from .studies import lqr
@@ -529,6 +548,7 @@ def _add_learn_parser(sub, common) -> None:
 
 
 def _cmd_learn(args) -> int:
+    from . import errors as E
     from . import learned
 
     E.output_dir("--out", args.out)
@@ -552,6 +572,7 @@ def cmd_basin(args) -> int:
     that stabilizes nothing is a result, not a failure), 1 when no state of any basin
     ended ok (nothing to read but the causes); 2 on bad input (a timestep above the
     closed loop's bar among it)."""
+    from . import errors as E
     from .studies import basin
 
     check_names([args.system])
@@ -575,6 +596,8 @@ def cmd_basin(args) -> int:
 
 
 def cmd_render(args) -> int:
+    from . import errors as E
+    from . import systems as S
     import controllers
     from .output import replay
     from .output.camera import RenderUnavailable, check_extent
@@ -631,10 +654,11 @@ def parse_list(option: str, text: str | None, convert=str) -> list | None:
     return items
 
 
-def atlas_system(args) -> S.System:
+def atlas_system(args) -> System:
     """The system of ``atlas``: SYSTEM (with --set), the one system --system-file defines,
     or the system an --mjcf file describes (its truth is that system's ODE; a file the
     planar reader cannot describe has none)."""
+    from . import errors as E
     from .mechanism import from_mjcf
 
     given = [args.system is not None, args.mjcf is not None]
@@ -659,6 +683,7 @@ def atlas_system(args) -> S.System:
 def cmd_atlas(args) -> int:
     """``atlas``: exit 0 when every loop has a recommended setting that its rerun verified,
     1 when a loop has none (no setting measured meets the tolerance) or its rerun missed."""
+    from . import errors as E
     from .atlas import document, view
 
     E.output_dir("--out", args.out)
@@ -685,6 +710,7 @@ def cmd_bench(args) -> int:
 
 
 def cmd_report(args) -> int:
+    from . import errors as E
     from .report import write_report
 
     E.output_dir("--out", args.out)
@@ -730,7 +756,7 @@ def add_system_arguments(p, ic_help: str) -> None:
 def add_mujoco_settings(p, timestep: bool = True) -> None:
     """--integrator and --timestep: MuJoCo's, for every run of the command (the settings
     ``morphval atlas`` recommends)."""
-    from .sim.simulate import INTEGRATORS
+    from .sim import INTEGRATORS
 
     p.add_argument("--integrator", choices=INTEGRATORS, default=None,
                    help="MuJoCo's integrator (default: the model's own, RK4)")
@@ -768,6 +794,7 @@ def add_transfer_parser(sub, common) -> None:
 def cmd_transfer(args) -> int:
     """Exit 0 when some sampled size is large enough (and a correction asked for did not
     fail), else 1: nothing large enough is a law that does not carry."""
+    from . import errors as E
     from .studies import transfer
 
     check_names([args.system])
@@ -972,28 +999,46 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Parse (the standard library only: ``--help``, ``--version`` and a usage error load
+    none of the package), then run the command, which imports what it needs."""
     try:
-        args = build_parser().parse_args(argv)
-        P.set_quiet(args.quiet)
-        with warnings.catch_warnings():
-            warnings.simplefilter("always", E.AccuracyWarning)
-            warnings.showwarning = _one_line_warning
-            args.loaded = load_system_files(getattr(args, "system_file", None))
-            code = args.func(args)
-            sys.stdout.flush()  # a reader that has gone shows here, not at exit
-            return code
+        return run(build_parser().parse_args(argv))
     except SystemExit as exc:  # argparse: --help, --version, and its usage errors (bad input)
         return EXIT_BAD_INPUT if exc.code else EXIT_OK
-    except (BadInput, E.InputError) as exc:
-        print(f"morphval: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    except BadInput as exc:
+        return bad_input(exc)
     except KeyboardInterrupt:
         print("morphval: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError as exc:
         return closed_pipe(exc)
-    except Exception as exc:  # noqa: BLE001 - the boundary: a bug, said as one
-        return internal_error(exc)
+    except Exception as exc:  # noqa: BLE001 - the boundary: bad input, else a bug, said as one
+        from .errors import InputError
+
+        return bad_input(exc) if isinstance(exc, InputError) else internal_error(exc)
+
+
+def run(args) -> int:
+    """The parsed command, with the registry's described systems provided
+    (``morphval.mechanism``), the files of ``--system-file`` loaded and each
+    ``AccuracyWarning`` shown as one line."""
+    from . import errors as E
+    from . import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
+    from . import progress as P
+
+    P.set_quiet(args.quiet)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", E.AccuracyWarning)
+        warnings.showwarning = _one_line_warning
+        args.loaded = load_system_files(getattr(args, "system_file", None))
+        code = args.func(args)
+        sys.stdout.flush()  # a reader that has gone shows here, not at exit
+        return code
+
+
+def bad_input(exc: Exception) -> int:
+    print(f"morphval: error: {exc}", file=sys.stderr)
+    return EXIT_BAD_INPUT
 
 
 def internal_error(exc: BaseException) -> int:

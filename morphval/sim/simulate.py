@@ -35,7 +35,6 @@ import math
 
 import mujoco
 import numpy as np
-from scipy.integrate import DOP853
 
 from controllers.base import Controller
 
@@ -43,6 +42,7 @@ from .. import errors as E
 from .. import progress
 from ..systems import FORMS, System
 from ..systems import mjcf_util as mu
+from . import INTEGRATORS
 from .monitors import Monitors, Stop
 from .plant import reduction, warn_if_inaccurate
 from .trajectory import Trajectory
@@ -58,7 +58,6 @@ PROGRESS_STEPS = 100_000
 MIN_DURATION = 1e-7
 ENGINES = ("mujoco", "analytic")
 ENGINE_NAMES = {"mujoco": "MuJoCo", "analytic": "analytic"}
-INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 #: what the chunk's replay restores: a bit-identical restart (warm start included)
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -301,6 +300,8 @@ class _Failed(Exception):
 
 def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample, rtol, atol,
              limit, hold=None):
+    from scipy.integrate import DOP853  # here: a MuJoCo run never loads scipy.integrate
+
     field = _ode_field(system, form, family, plant)
     nominal, true = _model_systems(system, form, family, plant)
     to_dimensional = _dimensional(nominal, form)
