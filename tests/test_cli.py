@@ -138,6 +138,31 @@ def test_crosscheck_of_the_thesis_systems_loads_no_symbolic_or_drawing_library()
     assert done.returncode == 0, done.stderr[-2000:]
 
 
+#: in one fresh process, in this order (imports only accumulate): the arguments, and the
+#: top-level modules that must not be loaded after main ran on them (the package's
+#: layers, numpy, and beyond: the ones each command pays for only when it runs)
+FAST = ((["--version"], ("numpy", "morphval.errors", "morphval.systems")),
+        (["--help"], ("numpy", "morphval.errors", "morphval.systems")),
+        (["simulate", "cart_pole", "--form", "nope"], ("numpy", "morphval.errors")),
+        (["simulate", "cart_pole", "--every", "0"],
+         ("mujoco", "sympy", "pint", "scipy", "tqdm", "matplotlib")))
+
+
+def test_version_help_and_bad_input_load_nothing_they_do_not_need():
+    """Start-up: argparse alone answers ``--version``, ``--help`` and a usage error (the
+    package's layers load when a command runs); a command's bad input is said before
+    MuJoCo, sympy or scipy load (before: everything, 1 CPU s, loaded to parse)."""
+    code = ("import json, sys\nfrom morphval.cli import main\nseen = []\n"
+            f"for argv, absent in {FAST!r}:\n"
+            "    code = main(argv)\n"
+            "    seen.append([code, [m for m in absent if m in sys.modules]])\n"
+            "print(json.dumps(seen))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    seen = json.loads(done.stdout.splitlines()[-1])
+    assert seen == [[0, []], [0, []], [2, []], [2, []]], seen
+
+
 def test_crosscheck_of_a_system_that_does_not_morph_checks_no_morph(capsys):
     code, out, _ = run(capsys, "crosscheck", "cart_pole", "--states", "5", "--json")
     assert code == 0 and json.loads(out)["morphs"] == []
