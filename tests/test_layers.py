@@ -2,8 +2,9 @@
 
 The order is read from the README's layout block, so the list people read is the one
 held: every module of the package belongs to a layer, no module imports one of a layer
-above its own (lazy imports inside functions too), and importing a whole layer in a
-fresh process (the registry asked for every system) loads nothing above it. The
+above its own (lazy imports inside functions too), and importing a whole layer (in one
+fresh process, lowest layer first; the registry asked for every system) loads nothing
+above it. The
 described systems live above ``systems`` and join its registry through
 ``systems.provide``: all thirteen are there once ``morphval.mechanism`` is imported.
 """
@@ -84,25 +85,34 @@ def _fresh(code: str) -> str:
     return done.stdout.splitlines()[-1]
 
 
-def _loaded_after_importing(layer: list[str]) -> set[str]:
-    """The top-level names of the package's modules loaded in a fresh process that
-    imports every module of ``layer`` and asks the registry (if it loaded) for every
-    system."""
-    names = [name for name, _ in modules() if name.split(".")[1:2] and name.split(".")[1] in layer]
+@pytest.fixture(scope="module")
+def loaded_by_layer() -> dict[str, list[str]]:
+    """For each layer (by its first name): the top-level names of the package's modules
+    loaded in one fresh process once it has imported every module of that layer and of
+    each layer below (lowest first, a layer at a time), asking the registry (if it
+    loaded) for every system after each. Imports only accumulate, so what a layer's
+    step added beyond the step before is what importing it loads, and a layer that
+    loaded one above itself shows at its own step: one process tells what ten fresh
+    ones, a layer each, would."""
+    steps = [[name for name, _ in modules() if name.split(".")[1:2] and name.split(".")[1] in layer]
+             for layer in LAYERS[:-1]]
     code = ("import importlib, json, sys\n"
-            f"for name in {names!r}:\n"
-            "    importlib.import_module(name)\n"
-            "if 'morphval.systems' in sys.modules:\n"
-            "    list(sys.modules['morphval.systems'].SYSTEMS)\n"
-            "print(json.dumps(sorted({m.split('.')[1] for m in sys.modules "
-            "if m.startswith('morphval.')})))\n")
-    return set(json.loads(_fresh(code)))
+            "seen = []\n"
+            f"for names in {steps!r}:\n"
+            "    for name in names:\n"
+            "        importlib.import_module(name)\n"
+            "    if 'morphval.systems' in sys.modules:\n"
+            "        list(sys.modules['morphval.systems'].SYSTEMS)\n"
+            "    seen.append(sorted({m.split('.')[1] for m in sys.modules "
+            "if m.startswith('morphval.')}))\n"
+            "print(json.dumps(seen))\n")
+    return {layer[0]: seen for layer, seen in zip(LAYERS[:-1], json.loads(_fresh(code)))}
 
 
 @pytest.mark.parametrize("layer", LAYERS[:-1], ids=lambda layer: layer[0])
-def test_importing_a_layer_loads_no_layer_above_it(layer):
+def test_importing_a_layer_loads_no_layer_above_it(layer, loaded_by_layer):
     above = {name for higher in LAYERS[LAYERS.index(layer) + 1:] for name in higher}
-    loaded = _loaded_after_importing(layer) & above
+    loaded = set(loaded_by_layer[layer[0]]) & above
     assert not loaded, f"importing {layer} loaded {sorted(loaded)}"
 
 
