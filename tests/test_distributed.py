@@ -9,6 +9,7 @@ file runs on the workers from its shipped source, bit for bit.
 import json
 import os
 import pathlib
+import shutil
 import signal
 import subprocess
 import sys
@@ -132,54 +133,56 @@ def test_without_dask_a_scheduler_says_how_to_install_it(tmp_path):
     assert out.strip().startswith("scheduler:") and "pip install -e '.[dask]'" in out
 
 
-#: a study and a basin of the example file's system, without a scheduler and on a
-#: two-worker LocalCluster (worker processes that never imported the file), in one script
-#: (spawned workers need the main guard)
-SHIPPED = """
-import json, shutil, sys
-from distributed import Client, LocalCluster
-from morphval import systems
-from morphval.studies import basin as B, study as ST
+@pytest.fixture
+def user_file(tmp_path):
+    """The example's file copied under a name of its own, as a user's file; the
+    registry and ``sys.modules`` restored after the test (``load_file`` adds to both)."""
+    from morphval import systems
 
-def main(out, example):
-    shutil.copy(example, out + "/my_crane.py")   # a user's file, under a name of its own
-    systems.load_file(out + "/my_crane.py")
+    saved, modules = dict(systems.SYSTEMS), set(sys.modules)
+    path = tmp_path / "my_crane.py"
+    shutil.copy(ROOT / "examples" / "boom_crane.py", path)
+    yield str(path)
+    systems.SYSTEMS.clear()
+    systems.SYSTEMS.update(saved)
+    for name in set(sys.modules) - modules:
+        if name.startswith(systems.USER_MODULE):
+            del sys.modules[name]
+
+
+def _without_wall_times(doc: dict) -> dict:
+    """A basin's document less its wall times (not results)."""
+    doc = dict(doc, points=[{k: v for k, v in p.items() if k != "seconds"}
+                            for p in doc["points"]])
+    for key in ("seconds", "target_seconds"):
+        doc.pop(key)
+    return doc
+
+
+def test_a_system_from_a_file_runs_on_a_cluster_bit_for_bit(cluster, user_file, tmp_path):
+    """The file's source goes with the tasks: workers that never saw the file (the
+    module's two, which run only this module's jobs) load it under its own name and
+    give the study and the basin of a run without a scheduler, bit for bit (and the
+    same files on disk)."""
+    from distributed import Client
+
+    from morphval import systems
+    from morphval.studies import basin as B
+
+    systems.load_file(user_file)
     study = dict(values=[20.0, 200.0, 2000.0], closed_loop=False)
     basin = dict(values=[200.0], grid=2, controller="lqr", horizon=5.0)
-    docs = {"study": ST.study("boom_crane", out=out + "/plain", workers=1, **study),
-            "basin": B.basin("boom_crane", **basin)}
-    with LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                      dashboard_address=":0") as cluster, Client(cluster) as client:
-        at = cluster.scheduler_address
-        docs["study_dask"] = ST.study("boom_crane", out=out + "/dask", scheduler=at, **study)
-        docs["basin_dask"] = B.basin("boom_crane", scheduler=at, **basin)
-        files = client.run(lambda: sys.modules["morphval_user_my_crane"].__file__)
-    for key in ("basin", "basin_dask"):   # wall times, not results
-        docs[key].pop("seconds"), docs[key].pop("target_seconds")
-        for p in docs[key]["points"]:
-            p.pop("seconds")
-    print(json.dumps({"docs": docs, "files": sorted(files.values())}, sort_keys=True))
-
-if __name__ == "__main__":
-    main(*sys.argv[1:])
-"""
-
-
-def test_a_system_from_a_file_runs_on_a_cluster_bit_for_bit(tmp_path):
-    """The file's source goes with the tasks: workers that never saw the file load it
-    under its own name and give the study and the basin of a run without a scheduler,
-    bit for bit (and the same files on disk)."""
-    script = tmp_path / "shipped.py"
-    script.write_text(SHIPPED)
-    r = subprocess.run([sys.executable, str(script), str(tmp_path),
-                        str(ROOT / "examples" / "boom_crane.py")],
-                       capture_output=True, text=True, cwd=ROOT, timeout=600)
-    assert r.returncode == 0, r.stderr
-    got = json.loads(r.stdout.splitlines()[-1])
-    docs, files = got["docs"], got["files"]
-    assert docs["study"]["original"] == "boom_crane" and docs["study"]["order_passed"]
-    assert json.dumps(docs["study_dask"]) == json.dumps(docs["study"])
-    assert json.dumps(docs["basin_dask"]) == json.dumps(docs["basin"])
+    plain = ST.study("boom_crane", out=str(tmp_path / "plain"), workers=1, **study)
+    plain_basin = B.basin("boom_crane", **basin)
+    on_dask = ST.study("boom_crane", out=str(tmp_path / "dask"), scheduler=cluster, **study)
+    dask_basin = B.basin("boom_crane", scheduler=cluster, **basin)
+    with Client(cluster) as client:
+        files = sorted(client.run(lambda: sys.modules["morphval_user_my_crane"].__file__)
+                       .values())
+    assert plain["original"] == "boom_crane" and plain["order_passed"]
+    assert json.dumps(on_dask, sort_keys=True) == json.dumps(plain, sort_keys=True)
+    assert (json.dumps(_without_wall_times(dask_basin), sort_keys=True)
+            == json.dumps(_without_wall_times(plain_basin), sort_keys=True))
     for name in os.listdir(tmp_path / "plain" / "points"):
         assert ((tmp_path / "dask" / "points" / name).read_bytes()
                 == (tmp_path / "plain" / "points" / name).read_bytes()), name
