@@ -59,3 +59,18 @@ def registered(classes):
     yield classes
     S.SYSTEMS.clear()
     S.SYSTEMS.update(saved)
+
+
+@pytest.fixture
+def loaded_files():
+    """For a test that loads a user's file (``systems.load_file``, ``--system-file``):
+    ``SYSTEMS`` and ``sys.modules`` restored afterwards (loading adds to both)."""
+    import sys
+
+    saved, modules = dict(S.SYSTEMS), set(sys.modules)
+    yield
+    S.SYSTEMS.clear()
+    S.SYSTEMS.update(saved)
+    for name in set(sys.modules) - modules:
+        if name.startswith(S.USER_MODULE):
+            del sys.modules[name]

@@ -134,20 +134,11 @@ def test_without_dask_a_scheduler_says_how_to_install_it(tmp_path):
 
 
 @pytest.fixture
-def user_file(tmp_path):
-    """The example's file copied under a name of its own, as a user's file; the
-    registry and ``sys.modules`` restored after the test (``load_file`` adds to both)."""
-    from morphval import systems
-
-    saved, modules = dict(systems.SYSTEMS), set(sys.modules)
+def user_file(tmp_path, loaded_files):
+    """The example's file copied under a name of its own, as a user's file."""
     path = tmp_path / "my_crane.py"
     shutil.copy(ROOT / "examples" / "boom_crane.py", path)
-    yield str(path)
-    systems.SYSTEMS.clear()
-    systems.SYSTEMS.update(saved)
-    for name in set(sys.modules) - modules:
-        if name.startswith(systems.USER_MODULE):
-            del sys.modules[name]
+    return str(path)
 
 
 def _without_wall_times(doc: dict) -> dict:
