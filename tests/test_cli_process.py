@@ -1,8 +1,11 @@
 """The command line as a process among others: a reader that closes the pipe, a Ctrl-C,
 a user's system file on every command that takes a system.
 
-Each test runs ``morphval`` in a fresh process, as a shell would. A Ctrl-C is sent as a
-terminal sends it, to the whole process group (ffmpeg and the study's workers get it too).
+Each test of a process's behaviour (a pipe, a signal, an option refused as a shell
+sees it) runs ``morphval`` in a fresh process, as a shell would. A Ctrl-C is sent as a
+terminal sends it, to the whole process group (ffmpeg and the study's workers get it
+too). A command's result with a user's file is the same in this process
+(``in_process``: ``cli.main``, the registry restored after the test).
 """
 import json
 import os
@@ -13,6 +16,8 @@ import sys
 import time
 
 import pytest
+
+from morphval.cli import main
 
 ROOT = pathlib.Path(__file__).parents[1]
 CRANE = str(ROOT / "examples" / "boom_crane.py")
@@ -31,6 +36,16 @@ def morphval(*args):
     r = subprocess.run([sys.executable, "-c", CODE, *args], cwd=ROOT, env=ENV,
                        capture_output=True, text=True, timeout=600)
     return r.returncode, r.stdout, r.stderr.replace("ready\n", "", 1)
+
+
+@pytest.fixture
+def in_process(capsys, loaded_files):
+    """``morphval ARGS`` as ``cli.main`` here: (exit code, stdout, stderr)."""
+    def call(*args):
+        code = main(list(args))
+        out, err = capsys.readouterr()
+        return code, out, err
+    return call
 
 
 # ---- a closed pipe ------------------------------------------------------------
@@ -136,11 +151,11 @@ def test_ctrl_c_while_the_video_is_encoded_removes_the_partial_file(tmp_path):
 
 
 # ---- a user's system file -----------------------------------------------------
-def test_lqr_takes_a_system_file():
+def test_lqr_takes_a_system_file(in_process):
     """The boom crane's LQR gains tend to its gantry crane's (refused as an unknown
     option before): the gain distance falls tenfold per decade of L (order 1)."""
-    code, out, err = morphval("lqr", "boom_crane", "--system-file", CRANE,
-                              "--values", "20,2000", "--json")
+    code, out, err = in_process("lqr", "boom_crane", "--system-file", CRANE,
+                                "--values", "20,2000", "--json")
     assert code == 0, err
     doc = json.loads(out)
     assert doc["system"] == "boom_crane" and doc["target"] == "gantry_crane"
@@ -167,12 +182,13 @@ def test_commands_that_take_no_system_refuse_a_system_file(command):
     assert code == 2 and out == "" and "unrecognized arguments: --system-file" in err
 
 
-def test_simulate_judges_a_user_systems_law():
+def test_simulate_judges_a_user_systems_law(in_process):
     """A valid run (ok) is not a law that worked: 0.5 s is a fraction of the 2 m cable's
     2.8 s swing, too short for the load to settle from 0.3 rad, so "did not stabilize",
     exit 1, with the distance to the goal in the JSON."""
-    code, out, err = morphval("simulate", "boom_crane", "--system-file", CRANE, "--controller",
-                              "lqr", "--ic", "q2=0.3", "--duration", "0.5", "--json")
+    code, out, err = in_process("simulate", "boom_crane", "--system-file", CRANE,
+                                "--controller", "lqr", "--ic", "q2=0.3", "--duration", "0.5",
+                                "--json")
     doc = json.loads(out)
     assert code == 1 and doc["status"] == "ok" and doc["stabilized"] is False
     assert doc["goal_distance"] > 0.02 and len(doc["goal"]) == 2
