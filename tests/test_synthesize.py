@@ -73,9 +73,11 @@ def test_one_configuration_in_two_coordinates_is_one_candidate():
 
 @pytest.fixture(scope="module")
 def restricted():
-    """The restricted enumeration for the cart-pole, derived (its MuJoCo checks apart)."""
+    """The restricted enumeration for the cart-pole, derived (its MuJoCo checks apart), in
+    this process (``workers=1``: two worker processes would each load the package for
+    three derivations; the enumeration on workers is the slow whole runs' below)."""
     keep = {S.canonical(p) for p in (ROTARY, PENDUBOT)}
-    return S.synthesize("cart_pole", mujoco=False,
+    return S.synthesize("cart_pole", mujoco=False, workers=1,
                         restrict=lambda parts, grows: S.canonical(parts) in keep and grows == "L1")
 
 
