@@ -28,6 +28,9 @@ reference it names.
   over that of the whole ``morphval crosscheck`` of the thesis's seven systems at
   ``STARTUP_STATES`` states per parameter set, with both times (``seconds``,
   ``floor_seconds``): the cross-check's cost beyond starting Python and MuJoCo;
+  ``startup.version_ratio``: a bare ``python -c pass`` over ``morphval --version`` as
+  a process (``bare_seconds``, ``version_seconds``): what the command line costs before
+  any command runs (it parses with the standard library alone);
 * ``stock.<file>.ratio``: for dm_control's ``humanoid_CMU.xml`` (62 degrees of freedom)
   and ``dog.xml`` (85), the issue's bar (``STOCK_BARS``: 30 s, 60 s) over the wall time of
   ``morphval crosscheck --mjcf FILE`` at its default 100 states as a whole process
@@ -320,14 +323,18 @@ def _process(*args: str) -> None:
 
 def startup(states: int = STARTUP_STATES) -> dict:
     """``morphval crosscheck`` of ``startup_systems`` as a whole process against a process
-    that only imports numpy and MuJoCo."""
+    that only imports numpy and MuJoCo; ``morphval --version`` against a bare Python."""
     names = startup_systems()
-    t_floor, t_check = _best(
+    t_floor, t_check, t_bare, t_version = _best(
         lambda: _process("-c", "import numpy, mujoco"),
         lambda: _process("-m", "morphval.cli", "crosscheck", *names,
-                         "--states", str(states), "--json"))
+                         "--states", str(states), "--json"),
+        lambda: _process("-c", "pass"),
+        lambda: _process("-m", "morphval.cli", "--version"))
     return {"systems": len(names), "states": states, "seconds": t_check,
-            "floor_seconds": t_floor, "ratio": t_floor / t_check}
+            "floor_seconds": t_floor, "ratio": t_floor / t_check,
+            "bare_seconds": t_bare, "version_seconds": t_version,
+            "version_ratio": t_bare / t_version}
 
 
 def stock() -> dict:
@@ -423,9 +430,11 @@ def table(doc: dict) -> str:
               f"study speed-up on two processes (4 points): {s['ratio']:.2f}"]
     if "startup" in doc:
         s = doc["startup"]
-        lines.append(f"crosscheck of {s['systems']} systems x {s['states']} states as a process: "
-                     f"{s['seconds']:.2f} s (python + numpy + mujoco alone: "
-                     f"{s['floor_seconds']:.2f} s)")
+        lines += [f"crosscheck of {s['systems']} systems x {s['states']} states as a process: "
+                  f"{s['seconds']:.2f} s (python + numpy + mujoco alone: "
+                  f"{s['floor_seconds']:.2f} s)",
+                  f"morphval --version as a process: {s['version_seconds']:.2f} s (bare "
+                  f"python: {s['bare_seconds']:.2f} s)"]
     for name, r in doc.get("stock", {}).items():
         lines.append(f"crosscheck --mjcf {name} as a process: {r['seconds']:.2f} s "
                      f"(bar {r['bar_seconds']:g} s, ratio {r['ratio']:.1f})")

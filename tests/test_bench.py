@@ -70,6 +70,8 @@ def test_startup_times_the_whole_crosscheck_against_bare_python(monkeypatch):
     assert doc["systems"] == 7 and doc["states"] == 2       # the thesis's seven
     assert 0 < doc["floor_seconds"] and 0 < doc["seconds"] and doc["ratio"] > 0
     assert math.isclose(doc["ratio"], doc["floor_seconds"] / doc["seconds"])
+    assert 0 < doc["bare_seconds"] and 0 < doc["version_seconds"]  # --version's start-up
+    assert math.isclose(doc["version_ratio"], doc["bare_seconds"] / doc["version_seconds"])
 
 
 def test_startup_of_a_crosscheck_that_fails_is_an_error_not_a_time(monkeypatch):
