@@ -35,6 +35,7 @@ import math
 
 import mujoco
 import numpy as np
+from scipy.integrate import DOP853
 
 from controllers.base import Controller
 
@@ -300,8 +301,6 @@ class _Failed(Exception):
 
 def _run_ode(system, form, family, plant, controller, q0, qd0, duration, sample, rtol, atol,
              limit, hold=None):
-    from scipy.integrate import DOP853  # here: a MuJoCo run never loads scipy.integrate
-
     field = _ode_field(system, form, family, plant)
     nominal, true = _model_systems(system, form, family, plant)
     to_dimensional = _dimensional(nominal, form)
