@@ -21,7 +21,8 @@ from morphval.cli import main
 
 ROOT = pathlib.Path(__file__).parents[1]
 CRANE = str(ROOT / "examples" / "boom_crane.py")
-#: prints a line once the imports are done and main is about to run
+#: prints a line once the command line is imported and main is about to run (main then
+#: imports what the command needs: a Ctrl-C during those imports is an interrupt too)
 CODE = ("import sys; from morphval.cli import main; print('ready', file=sys.stderr, "
         "flush=True); sys.exit(main(sys.argv[1:]))")
 ENV = {**os.environ, "MUJOCO_GL": "egl"}
