@@ -43,6 +43,7 @@ from .. import errors as E
 from .. import progress
 from ..systems import FORMS, System
 from ..systems import mjcf_util as mu
+from . import INTEGRATORS
 from .monitors import Monitors, Stop
 from .plant import reduction, warn_if_inaccurate
 from .trajectory import Trajectory
@@ -58,7 +59,6 @@ PROGRESS_STEPS = 100_000
 MIN_DURATION = 1e-7
 ENGINES = ("mujoco", "analytic")
 ENGINE_NAMES = {"mujoco": "MuJoCo", "analytic": "analytic"}
-INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 #: what the chunk's replay restores: a bit-identical restart (warm start included)
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
