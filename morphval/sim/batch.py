@@ -28,8 +28,7 @@ import numpy as np
 
 from ..errors import InputError, choice, real
 from ..systems import System
-from ..systems import mjcf_util as mu
-from .plant import reduction
+from .plant import compiled, reduction
 from .simulate import BAD_WARNINGS, INTEGRATORS, STATE_LIMIT, mujoco_warnings_as_results
 
 @dataclass
@@ -83,12 +82,9 @@ def closed_loop(system: System, law, q0, qd0, duration: float, *, form: str = "f
     the form's coordinates, for ``duration`` in the form's time units; with ``goal``
     (n,), keep the distance to it over the last ``tail`` of the run (``goal_error``).
     ``timestep`` and ``integrator`` (default: the model's own) set the model's."""
-    root = system.behind(form, family).mjcf("joint")
-    if timestep is not None:
-        root.option.timestep = timestep
     if integrator is not None:
-        root.option.integrator = choice("integrator", integrator, INTEGRATORS)
-    model = mu.compile_model(root)
+        integrator = choice("integrator", integrator, INTEGRATORS)
+    model = compiled(system.behind(form, family), "joint", timestep, integrator)
     maps = _Maps(system, form, family, model)
     n = len(system.coordinates)
     q0, qd0 = _starts("q0", q0, n, state_limit), _starts("qd0", qd0, n, state_limit)
@@ -208,7 +204,7 @@ class _Ticks:
 
 def open_loop_floor(system: System, nsim: int, steps: int, *, nthread: int = 2) -> None:
     """``mujoco.rollout`` of the same model with no law: the reference for ``closed_loop``."""
-    model = mu.compile_model(system.mjcf("joint"))
+    model = compiled(system, "joint")
     datas = [mujoco.MjData(model) for _ in range(nthread)]
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.zeros((nsim, mujoco.mj_stateSize(model, spec)))

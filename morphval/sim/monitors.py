@@ -235,11 +235,10 @@ class _Energy:
     inaccurate for losing what its dampers take)."""
 
     def __init__(self, system, model, J):
-        from ..systems import mjcf_util as mu
-        from .plant import reduction
+        from .plant import compiled, reduction
 
         self.system = system
-        self.model = model if model is not None else mu.compile_model(system.mjcf("joint"))
+        self.model = model if model is not None else compiled(system, "joint")
         self.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
         self.data = mujoco.MjData(self.model)
         self.J = J if J is not None else reduction(self.model, len(system.coordinates))

@@ -16,6 +16,9 @@ from nothing but the generated geometry, masses and inertias.
 """
 from __future__ import annotations
 
+import copy
+import weakref
+
 import mujoco
 import numpy as np
 
@@ -30,6 +33,28 @@ MUJOCO_TOLERANCE = 1e-9
 #: the state at which a compiled model's mass matrix is held to the analytic one: every
 #: coordinate 0.3 (rad or m), off the symmetric configurations where terms vanish
 PROBE_STATE = 0.3
+#: system object -> {(params, variant, timestep, integrator): its compiled model}
+_COMPILED: "weakref.WeakKeyDictionary[System, dict]" = weakref.WeakKeyDictionary()
+
+
+def compiled(system: System, variant: str = "joint", timestep: float | None = None,
+             integrator: str | None = None) -> mujoco.MjModel:
+    """A fresh copy of ``system``'s compiled MuJoCo model (``variant``; ``timestep`` and
+    ``integrator`` set in its MJCF where given). Building the MJCF and compiling it costs
+    ~35 ms (the cart-pole), a copy ~0.3 ms: each system object compiles each setting
+    once, and every run steps its own copy (callers may write ``opt``), the very model a
+    fresh compile would give, bit for bit. Keyed on the object and its ``params`` (a
+    system is never edited in place, but its parameters may be replaced)."""
+    key = (system.params, variant, timestep, integrator)
+    models = _COMPILED.setdefault(system, {})
+    if key not in models:
+        root = system.mjcf(variant)
+        if timestep is not None:
+            root.option.timestep = timestep
+        if integrator is not None:
+            root.option.integrator = integrator
+        models[key] = mu.compile_model(root)
+    return copy.copy(models[key])
 
 
 def reduction(model: mujoco.MjModel, n: int) -> np.ndarray:

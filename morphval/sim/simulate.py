@@ -42,9 +42,8 @@ from controllers.base import Controller
 from .. import errors as E
 from .. import progress
 from ..systems import FORMS, System
-from ..systems import mjcf_util as mu
 from .monitors import Monitors, Stop
-from .plant import reduction, warn_if_inaccurate
+from .plant import compiled, reduction, warn_if_inaccurate
 from .trajectory import Trajectory
 
 ODE_RTOL, ODE_ATOL = 1e-11, 1e-12
@@ -476,11 +475,7 @@ class _MujocoRun:
 
     def __init__(self, system, form, variant, timestep, integrator, family, plant):
         nominal, self.plant_system = _model_systems(system, form, family, plant)
-        root = self.plant_system.mjcf(variant)
-        if timestep is not None:
-            root.option.timestep = timestep
-        root.option.integrator = integrator
-        self.model = mu.compile_model(root)
+        self.model = compiled(self.plant_system, variant, timestep, integrator)
         self.data = mujoco.MjData(self.model)
         self.variant, self.n = variant, len(system.coordinates)
         self.scaling = None if form == "full" else nominal.scaling()
