@@ -12,8 +12,15 @@ from morphval.errors import InputError
 from morphval.sim.simulate import simulate
 
 
-def test_mujoco_is_the_held_ode_and_the_hold_is_first_order():
-    doc = sampled.sampled_data("cart_pole", duration=3.0)
+@pytest.fixture(scope="module")
+def cart_pole():
+    """The cart-pole's sampled-data document over 3 s, computed once for the two tests
+    that read it (the held law's order, the law at the stages)."""
+    return sampled.sampled_data("cart_pole", duration=3.0)
+
+
+def test_mujoco_is_the_held_ode_and_the_hold_is_first_order(cart_pole):
+    doc = cart_pole
     assert doc["status"] == "ok" and sampled.passed(doc)
     assert doc["mujoco_vs_held"] <= sampled.TOLERANCE  # measured 5e-11 over 10 s
     assert all(p["status"] == "ok" for p in doc["points"])
@@ -22,13 +29,13 @@ def test_mujoco_is_the_held_ode_and_the_hold_is_first_order():
     assert abs(doc["order"] - 1) <= 0.1  # a zero-order hold lags by dt/2: order 1 (1.002)
 
 
-def test_the_law_at_mujocos_rk4_stages_is_the_continuous_closed_loop():
+def test_the_law_at_mujocos_rk4_stages_is_the_continuous_closed_loop(cart_pole):
     """With the law evaluated at every RK4 stage (MuJoCo's control callback) MuJoCo is
     RK4 of the continuous closed loop: measured 1.3e-10, 1.2e-11 and 7.5e-12 at 4, 2 and
     1 ms against the held law's 5.5e-2, 2.7e-2 and 1.4e-2. The bars: within TOLERANCE at
     1 ms, and a tenfold fall from 4 to 2 ms (order > 3; 11.5x measured, the 2 ms point
     already near the ODE's own 1e-11)."""
-    doc = sampled.sampled_data("cart_pole", duration=3.0)
+    doc = cart_pole
     stages = [p["mujoco_stages_vs_continuous"] for p in doc["points"]]
     held = [p["continuous_vs_held"] for p in doc["points"]]
     assert stages[-1] <= sampled.TOLERANCE and stages[-1] < 1e-6 * held[-1]

@@ -13,10 +13,14 @@ import numpy as np
 
 
 def _point_velocity(model, data, body: int, point) -> np.ndarray:
+    """v_origin + omega x r of ``body``'s material point at ``point``, r from its centre of
+    mass; the cross product written out on floats (``numpy.cross``'s arithmetic, term for
+    term, without its ~10 us of overhead: this runs at every step of a contact run)."""
     vel = np.zeros(6)
     mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
-    omega, v_origin = vel[:3], vel[3:]
-    return v_origin + np.cross(omega, point - data.xipos[body])
+    (w0, w1, w2), v_origin = vel[:3].tolist(), vel[3:]
+    r0, r1, r2 = (point - data.xipos[body]).tolist()
+    return v_origin + np.array((w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0))
 
 
 def slip_speed(model, data) -> float:
