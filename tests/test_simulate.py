@@ -156,3 +156,54 @@ def test_elimination_solves_beyond_two_coordinates(rng):
         b = rng.uniform(-1, 1, n)
         np.testing.assert_allclose(_solve(A.tolist(), b.tolist()), np.linalg.solve(A, b),
                                    rtol=1e-13, atol=1e-14)
+
+
+def test_a_system_compiles_each_setting_once_and_every_run_steps_its_own_copy(monkeypatch):
+    """``sim.plant.compiled``: the second run of one system object builds no MJCF, steps a
+    copy (a write to one run's model reaches no other) and gives the first run's samples
+    bit for bit; another timestep is another model."""
+    import mujoco
+
+    from morphval.sim import plant
+
+    system = S.get("cart_pole")
+    built = []
+    mjcf = type(system).mjcf
+    monkeypatch.setattr(type(system), "mjcf", lambda self, variant="joint": (
+        built.append(variant), mjcf(self, variant))[1])
+    runs = [simulate(system, q0=[0.1, 0.2], duration=0.2) for _ in range(2)]
+    assert built == ["joint"]
+    for k in ("t", "q", "qd"):
+        assert np.array_equal(getattr(runs[0], k), getattr(runs[1], k))
+    a, b = plant.compiled(system), plant.compiled(system)    # the model's own integrator
+    a.opt.timestep = 0.5
+    assert b.opt.timestep == 1e-3 and plant.compiled(system).opt.timestep == 1e-3
+    assert len(built) == 2
+    assert plant.compiled(system, timestep=2e-3).opt.timestep == 2e-3 and len(built) == 3
+    contact = mujoco.mjtDisableBit.mjDSBL_CONTACT
+    assert b.opt.disableflags & contact                      # no geom of it can collide
+    assert not plant.compiled(S.get("ball_beam"), "contact").opt.disableflags & contact
+
+
+def test_collision_off_where_nothing_can_collide_changes_no_step():
+    """A joint model's steps with MuJoCo's collision detection on and off (what
+    ``compiled`` sets where no geom can touch): the same state, bit for bit."""
+    import copy
+
+    import mujoco
+
+    from morphval.sim import plant
+
+    for name in ("pendubot", "ball_arc"):
+        off = plant.compiled(S.get(name))
+        on = copy.copy(off)
+        on.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        states = []
+        for model in (on, off):
+            data = mujoco.MjData(model)
+            data.qpos[:2], data.qvel[:2] = (0.3, 0.2), (0.1, -0.1)
+            for i in range(500):
+                data.ctrl[:] = np.sin(1e-2 * i)
+                mujoco.mj_step(model, data)
+            states.append(np.concatenate([data.qpos, data.qvel]))
+        assert np.array_equal(*states)

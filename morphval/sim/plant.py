@@ -53,8 +53,19 @@ def compiled(system: System, variant: str = "joint", timestep: float | None = No
             root.option.timestep = timestep
         if integrator is not None:
             root.option.integrator = integrator
-        models[key] = mu.compile_model(root)
+        models[key] = _without_idle_collision(mu.compile_model(root))
     return copy.copy(models[key])
+
+
+def _without_idle_collision(model: mujoco.MjModel) -> mujoco.MjModel:
+    """``model`` with collision detection off where no two of its geoms can touch (every
+    ``contype`` 0, no explicit pair, no flex: MuJoCo's filter passes no pair), as in the
+    joint variants: the contact list is empty either way, so every step is the same, bit
+    for bit, ~10% sooner (measured on the cart-pole, pendubot and two-link: 8.4 against
+    9.3 us per RK4 step)."""
+    if model.npair == 0 and model.nflex == 0 and not np.any(model.geom_contype):
+        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    return model
 
 
 def reduction(model: mujoco.MjModel, n: int) -> np.ndarray:
