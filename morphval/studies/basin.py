@@ -450,9 +450,9 @@ def summarize(spec: BasinSpec, base, values, results: dict, seconds: float) -> d
 
 def _model_timestep(system) -> float:
     """The timestep [s] of the system's generated joint model."""
-    from ..systems.mjcf_util import compile_model
+    from ..sim.plant import compiled
 
-    return float(compile_model(system.mjcf("joint")).opt.timestep)
+    return float(compiled(system, "joint").opt.timestep)
 
 
 # ---- output -----------------------------------------------------------------

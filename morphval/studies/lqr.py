@@ -44,9 +44,8 @@ from controllers import lqr as law_lqr
 
 from ..checks import morph
 from ..errors import InputError
-from ..sim.plant import reduction
+from ..sim.plant import compiled, reduction
 from ..systems import System
-from ..systems import mjcf_util as mu
 from . import pair
 from . import verdict as V
 from .study import check_sweep, default_state
@@ -85,7 +84,7 @@ def mujoco_linearization(system: System, eps: float = FD_EPS):
     MuJoCo's constraint solver (the tied spin), passive and actuator forces are in it.
     The state is reduced to the thesis's coordinates by qpos = J q, qvel = J q'
     (``sim.plant.reduction``), whose first n velocity rows are the coordinates'."""
-    model = mu.compile_model(system.mjcf("joint"))
+    model = compiled(system, "joint")
     model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
     model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
     data = mujoco.MjData(model)
@@ -105,7 +104,7 @@ def linearization_agreement(system: System) -> dict:
     """MuJoCo's linearization against the exact one, each relative to its max|.|."""
     A_mj, B_mj = mujoco_linearization(system)
     A, B = law_lqr.linearize(system, "full")
-    tied = len(system.coordinates) < mu.compile_model(system.mjcf("joint")).nv
+    tied = len(system.coordinates) < compiled(system, "joint").nv
     tolerance = TIED_RTOL if tied else LINEARIZATION_RTOL
     error_A = float(np.max(np.abs(A_mj - A)) / np.max(np.abs(A)))
     error_B = float(np.max(np.abs(B_mj - B)) / np.max(np.abs(B)))
