@@ -65,6 +65,7 @@ from . import cache
 from . import mechanism  # noqa: F401 - provides the described systems to systems.SYSTEMS
 from . import progress as bars
 from .sim import batch
+from .sim.plant import compiled
 from .sim.simulate import simulate
 from .studies import study
 from .systems import SYSTEMS
@@ -165,7 +166,7 @@ def _laws():
 def closed_loop(duration: float = DURATION) -> dict:
     out = {}
     for name, system, law, q0 in _laws():
-        model = mu.compile_model(system.mjcf())
+        model = compiled(system)      # the very model ``simulate`` steps (collision off)
         data = mujoco.MjData(model)
         steps = int(round(duration / model.opt.timestep))
 
