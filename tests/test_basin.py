@@ -86,14 +86,18 @@ def test_json_contract_and_no_nan(rotary):
 
 def test_mirrored_half_grid_equals_the_full_grid():
     # The thesis's closed loops are odd (f(-x) = -f(x) to 8e-15), so (-rho, -theta) runs
-    # as the mirror of (rho, theta): the half grid gives the full grid's map exactly.
-    kw = dict(values=[1.0], grid=5, horizon=450.0)
+    # as the mirror of (rho, theta): the half grid gives the full grid's map exactly, at
+    # any horizon. At 150 t/gamma (a third of the default 450) the map holds all three
+    # verdicts (diverged, ok but not yet settled, stabilized: measured), so the equality
+    # compares each kind.
+    kw = dict(values=[1.0], grid=5, horizon=150.0)
     half, full = B.basin("rotary_pendulum", **kw), B.basin("rotary_pendulum", mirror=False, **kw)
     assert half["points"][0]["mirrored"] and not full["points"][0]["mirrored"]
     assert half["points"][0]["runs"] == 13 and full["points"][0]["runs"] == 25
     assert half["points"][0]["basin"] == full["points"][0]["basin"]
     assert half["target_basin"] == full["target_basin"]
     assert half["points"][0]["causes"] == full["points"][0]["causes"]
+    assert {B.DIVERGED, B.UNSETTLED, B.STABILIZED} <= set("".join(full["points"][0]["basin"]))
 
 
 def test_an_asymmetric_law_is_not_mirrored(monkeypatch):
