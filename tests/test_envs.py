@@ -17,7 +17,14 @@ from morphval.systems.cart_pole import CartPole
 from morphval.systems.pendubot import Pendubot
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-CASES = [(name, task) for name in SYSTEMS for task in envs.tasks(name)]
+#: the systems that offer balance alone (the balls have no hanging state; the cranes
+#: balance hanging: nothing to swing up to). Declared here, not asked of ``envs.tasks``:
+#: that derives each target's limit (~12 s at collection); test_timing_and_tasks holds
+#: the declaration to ``envs.tasks`` of every registered system, so every (system, task)
+#: pair it offers has its conformance class below
+BALANCE_ONLY = ("ball_beam", "ball_arc", "bridge_crane", "tower_crane")
+CASES = [(name, task) for name in SYSTEMS
+         for task in (envs.TASKS[:1] if name in BALANCE_ONLY else envs.TASKS)]
 MORPH_CASES = [(name, family) for name in morphing() for family in SYSTEMS[name].family_names()]
 #: agent steps per episode in the conformance tests: the mixin's 20-action sequence
 #: (here 25) then crosses an episode's end
@@ -123,8 +130,9 @@ def test_timing_and_tasks():
     gamma = env.physics.scaling.gamma
     assert env.control_timestep() == pytest.approx(0.05 * gamma, rel=1e-12)
     assert env.physics.timestep() == pytest.approx(0.005 * gamma, rel=1e-12)
-    hung = ["bridge_crane", "tower_crane"]  # cranes balance hanging: nothing to swing up to
-    assert [n for n in SYSTEMS if "swingup" not in envs.tasks(n)] == ["ball_beam", "ball_arc"] + hung
+    offered = {name: envs.tasks(name) for name in SYSTEMS}
+    assert offered == {name: tuple(t for n, t in CASES if n == name) for name in SYSTEMS}
+    assert [n for n in SYSTEMS if "swingup" not in offered[n]] == list(BALANCE_ONLY)
 
 
 @pytest.mark.parametrize("name", ["rotary_pendulum", "pendubot", "three_link"])

@@ -13,17 +13,17 @@ its gantry target there; ``crosscheck`` measures order 1, not ~0 as about the in
 boom); stated with a target that is the limit nowhere it is a failed morph, exit 1,
 naming the first differing term.
 """
+import contextlib
 import functools
 import json
-import os
 import pathlib
-import subprocess
-import sys
+import types
 
 import pytest
 import sympy as sp
 
-from morphval import systems as S
+from morphval import envs, systems as S
+from morphval.cli import main
 from morphval.errors import InputError
 from morphval.mechanism import limit, summary
 from morphval.mechanism.examples import PENDUBOT, ROTARY_PENDULUM, TWO_LINK
@@ -40,13 +40,29 @@ THESIS_STAR = {"pendubot": {"q1": sp.pi}, "two_link": {"q1": sp.pi / 2},
 THESIS_CASES = [(n, f) for n, f in MORPH_CASES if n in THESIS_STAR]
 
 
-def morphval(*args, files=(EXAMPLE,)):
-    """``morphval ARGS --system-file FILE...`` in a fresh process (the registry stays the
-    package's own)."""
-    code = "import sys; from morphval.cli import main; sys.exit(main(sys.argv[1:]))"
-    extra = [a for f in files for a in ("--system-file", f)]
-    return subprocess.run([sys.executable, "-c", code, *args, *extra], capture_output=True,
-                          text=True, cwd=ROOT, timeout=600, env={**os.environ, "MUJOCO_GL": "egl"})
+@pytest.fixture
+def morphval(capsys):
+    """``morphval ARGS --system-file FILE...`` run by ``cli.main`` in this process (its exit
+    status, stdout and stderr), the registry restored to the package's own afterwards (a
+    fresh process for each cost ~1.5 s of start-up; tests/test_user_system.py runs the
+    file's commands as processes)."""
+    def run(*args, files=(EXAMPLE,)):
+        extra = [a for f in files for a in ("--system-file", f)]
+        with _registry_restored():
+            code = main([*args, *extra])
+        out = capsys.readouterr()
+        return types.SimpleNamespace(returncode=code, stdout=out.out, stderr=out.err)
+    return run
+
+
+@contextlib.contextmanager
+def _registry_restored():
+    saved = dict(S.SYSTEMS)
+    try:
+        yield
+    finally:
+        S.SYSTEMS.clear()
+        S.SYSTEMS.update(saved)
 
 
 def _family(name, family=None):
@@ -120,7 +136,7 @@ def test_derive_json_has_the_contract_shape():
 
 
 # ---- (c) the hanging crane -----------------------------------------------------------
-def test_derive_verifies_the_hanging_crane_at_the_hanging_boom():
+def test_derive_verifies_the_hanging_crane_at_the_hanging_boom(morphval):
     r = morphval("derive", "hanging_crane", "--json")
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
@@ -133,7 +149,7 @@ def test_derive_verifies_the_hanging_crane_at_the_hanging_boom():
     assert upright["star"] == {"q1": "pi"} and upright["term"] == "M"  # the load above the trolley
 
 
-def test_crosscheck_morphs_the_hanging_crane_with_order_one():
+def test_crosscheck_morphs_the_hanging_crane_with_order_one(morphval):
     """About the inverted boom (today's q*) the fitted order was 0.006; about the hanging
     one it is the derived 1 (measured 1.010, within ORDER_TOLERANCE)."""
     r = morphval("crosscheck", "hanging_crane", "--states", "10", "--json")
@@ -169,7 +185,7 @@ def wrong_file(tmp_path):
     return str(path)
 
 
-def test_a_target_that_is_the_limit_nowhere_fails_naming_the_term(wrong_file):
+def test_a_target_that_is_the_limit_nowhere_fails_naming_the_term(morphval, wrong_file):
     """Matched up to B at the hanging boom (the nearest miss), differing in M at the upright:
     the verdict names B[rho, u], the trolley's force the limit has and the target lacks."""
     r = morphval("derive", "wrongly_targeted", "--json", files=(wrong_file,))
@@ -183,7 +199,7 @@ def test_a_target_that_is_the_limit_nowhere_fails_naming_the_term(wrong_file):
     assert "target: gantry_at_the_hinge NOT VERIFIED" in text.stdout and "B[rho, u]" in text.stdout
 
 
-def test_a_command_that_needs_the_morph_refuses_a_wrong_target(wrong_file):
+def test_a_command_that_needs_the_morph_refuses_a_wrong_target(morphval, wrong_file):
     r = morphval("crosscheck", "wrongly_targeted", "--states", "2", files=(wrong_file,))
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "is not the limit at any equilibrium" in r.stderr and "B[rho, u]" in r.stderr
@@ -207,18 +223,12 @@ def test_every_form_of_the_hanging_crane_is_about_the_hanging_boom():
     """The scaling every command maps states with (``crosscheck``, ``study``, ``lqr``,
     ``basin``, ``render``, ``envs.load``) has q1* = 0, and balance starts the environment's
     boom hanging (|q1| O(0.01) rad, not near pi, the inverted boom)."""
-    code = f"""
-import numpy as np
-from morphval import envs, systems as S
-S.load_file({EXAMPLE!r})
-assert list(S.get("hanging_crane").scaling().q0) == [0.0, 0.0]
-env = envs.load("hanging_crane", "balance", random=0)
-env.reset()
-assert abs(env.physics.data.qpos[0]) < 0.1, env.physics.data.qpos
-"""
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
-                       timeout=600, env={**os.environ, "MUJOCO_GL": "egl"})
-    assert r.returncode == 0, r.stderr
+    with _registry_restored():
+        S.load_file(EXAMPLE)
+        assert list(S.get("hanging_crane").scaling().q0) == [0.0, 0.0]
+        env = envs.load("hanging_crane", "balance", random=0)
+    env.reset()
+    assert abs(env.physics.data.qpos[0]) < 0.1, env.physics.data.qpos
 
 
 def _bent_crane():

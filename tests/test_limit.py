@@ -200,6 +200,21 @@ def test_asdict_is_json_and_latex_has_the_equation():
     assert r"\ddot{q}" in L.latex() and r"\rho" in L.latex()
 
 
+def test_the_equilibria_are_found_without_the_printed_mass_matrix(monkeypatch):
+    """Which hinges grow like P^2, and where, is read off the leading powers of the raw
+    Hessian of T: the printed (``simplify``d) dimensionless M is never formed on the way to
+    a limit (it was 40% of a described system's limit), and the limit is the same."""
+    expected = limit.morph_mechanism(PENDUBOT, limit.Family.hold("L1"), ("L2", "m2", "g"))
+
+    def printed(self):
+        raise AssertionError("the printed M was formed")
+    monkeypatch.setattr(dm.Dimensionless, "mass_matrix", property(printed))
+    L = limit.morph_mechanism(PENDUBOT, limit.Family.hold("L1"), ("L2", "m2", "g"))
+    assert L.star == expected.star and L.order == expected.order == 1
+    for f in ("mass_matrix", "coriolis", "gravity", "input_matrix"):
+        assert getattr(L, f) == getattr(expected, f)
+
+
 # ---- when the morph fails ----------------------------------------------------
 #: link 1 of fixed density: m1 ~ L1^3, so M_rho,rho ~ L1^3 and V ~ L1^4
 DENSE = limit.Family("dense", "L1", rules={"m1": "d1*L1**3", "Lc1": "L1/2", "I1": "d1*L1**5/12"},

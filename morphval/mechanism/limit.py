@@ -660,10 +660,14 @@ def limits(lagrangian: Lagrangian, parameters, coordinate_units, family: Family,
     is derived when asked for): each q* where V's most divergent part is stationary
     (module docstring, step 2), the lever against gravity first; ``star`` fixes the q*
     of the hinges it names."""
+    import sympy as sp
+
     dim = dimensionless(lagrangian, parameters, coordinate_units, repeating)
     growth, held, held_definitions = _growth(dim, family)
-    equilibria, lengths = _equilibria(dim, dim.mass_matrix.xreplace(growth),
-                                      dim.V.xreplace(growth), star)
+    # only the leading powers of epsilon of M's entries are read: the Hessian as it comes
+    # (``_is_zero`` decides exactly), not the printed M's simplify (40% of the limit's time)
+    M = sp.hessian(dim.T, dim.qd).xreplace(growth)
+    equilibria, lengths = _equilibria(dim, M, dim.V.xreplace(growth), star)
     for stars in equilibria:
         yield _limit_at(dim, family, growth, held, held_definitions, stars, lengths, sign)
 
