@@ -261,3 +261,23 @@ def test_an_equilibrium_off_the_vertical_is_found():
     gap = float((stars[0] - stars[1]).xreplace(at)) % (2 * float(sp.pi))
     assert gap == pytest.approx(float(sp.pi), abs=1e-12)
     assert all(sp.simplify(_gravity_at_rest(L)[0]) == 0 and L.morphs for L in limits)
+
+
+def test_the_verified_limit_is_derived_once_for_the_limit_and_the_equilibria(tmp_path, monkeypatch):
+    """``_limit`` (every command's limit) and ``equilibria`` (``derive``'s) store each limit
+    on its own: the described acrobot's verified limit, at the upright arm, is read back by
+    ``equilibria``, which derives only the hanging one (it derived both)."""
+    from morphval import cache
+    from morphval.mechanism import system
+
+    monkeypatch.setenv(cache.ENVIRONMENT, str(tmp_path))  # nothing stored yet
+    fresh = type("Acrobot", (S.lookup("acrobot"),), {})  # nothing derived in this process
+    derived = []
+    at = limit._limit_at
+    monkeypatch.setattr(limit, "_limit_at", lambda *a: derived.append(a[5]) or at(*a))
+    family = fresh.families[0].name
+    star = system._limit(fresh, family).star
+    assert len(derived) == 1
+    verdict = system.equilibria(fresh, family)
+    assert verdict.star == star and len(verdict.limits) == 2 and len(derived) == 2
+    assert derived[0] != derived[1]

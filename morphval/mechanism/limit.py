@@ -660,16 +660,23 @@ def limits(lagrangian: Lagrangian, parameters, coordinate_units, family: Family,
     is derived when asked for): each q* where V's most divergent part is stationary
     (module docstring, step 2), the lever against gravity first; ``star`` fixes the q*
     of the hinges it names."""
-    import sympy as sp
+    for at in limits_at(lagrangian, parameters, coordinate_units, family, repeating, star, sign):
+        yield at()
 
+
+def limits_at(lagrangian: Lagrangian, parameters, coordinate_units, family: Family,
+              repeating=None, star=None, sign=None) -> list:
+    """One function per equilibrium, in ``limits``' order, that derives the limit there:
+    the equilibria are found, the limits not yet derived, and each can be derived (and
+    stored, ``mechanism.system``) without the others."""
     dim = dimensionless(lagrangian, parameters, coordinate_units, repeating)
     growth, held, held_definitions = _growth(dim, family)
-    # only the leading powers of epsilon of M's entries are read: the Hessian as it comes
-    # (``_is_zero`` decides exactly), not the printed M's simplify (40% of the limit's time)
-    M = sp.hessian(dim.T, dim.qd).xreplace(growth)
+    # only the leading powers of epsilon of M's entries are read (``_is_zero`` decides them
+    # exactly): M as it comes, not the printed M's simplify (40% of a described limit)
+    M = dim.lagrangian.expanded_mass_matrix.xreplace(growth)
     equilibria, lengths = _equilibria(dim, M, dim.V.xreplace(growth), star)
-    for stars in equilibria:
-        yield _limit_at(dim, family, growth, held, held_definitions, stars, lengths, sign)
+    return [functools.partial(_limit_at, dim, family, growth, held, held_definitions, stars,
+                              lengths, sign) for stars in equilibria]
 
 
 def _limit_at(dim, family, growth, held, held_definitions, stars, lengths, sign) -> Limit:
@@ -767,9 +774,21 @@ def mechanism_limits(mech, family: Family, repeating=None, star=None, sign=None)
     along +X at each q* unless ``sign`` says otherwise."""
     from .derive import derive
 
-    return limits(derive(mech), [(p.name, p.unit) for p in mech.parameters], joint_units(mech),
-                  family, repeating, star,
-                  sign if sign is not None else functools.partial(_rightward, mech, family.parameter))
+    return limits(derive(mech), *_mechanism_arguments(mech, family, repeating, star, sign))
+
+
+def mechanism_limits_at(mech, family: Family, repeating=None, star=None, sign=None) -> list:
+    """``limits_at`` of a described ``Mechanism`` (``mechanism_limits``' limits, one
+    function each)."""
+    from .derive import derive
+
+    return limits_at(derive(mech), *_mechanism_arguments(mech, family, repeating, star, sign))
+
+
+def _mechanism_arguments(mech, family: Family, repeating, star, sign) -> tuple:
+    """``limits``' arguments after the Lagrangian for a described ``Mechanism``."""
+    return ([(p.name, p.unit) for p in mech.parameters], joint_units(mech), family, repeating,
+            star, sign if sign is not None else functools.partial(_rightward, mech, family.parameter))
 
 
 #: the fields of a description's parts that hold values (expressions of parameters)
@@ -931,5 +950,5 @@ def _reattach(mech, j, point, cart: str, axis):
 
 
 __all__ = ["MAX_ORDER", "family_of", "CartMass", "Condition", "Coordinate",
-           "Family", "Limit", "epsilon", "joint_units", "laurent", "limits", "mechanism_limits",
-           "lever_point", "morph", "morph_mechanism", "target_mechanism"]
+           "Family", "Limit", "epsilon", "joint_units", "laurent", "limits", "limits_at",
+           "mechanism_limits", "mechanism_limits_at", "lever_point", "morph", "morph_mechanism", "target_mechanism"]

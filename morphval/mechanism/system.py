@@ -297,12 +297,14 @@ class DescribedSystem(System):
 
 def _limits(cls, family: str):
     """The limit at each equilibrium of the grown lever in turn (``limit.mechanism_limits``;
-    at ``morph_star`` alone where the class fixes it)."""
+    at ``morph_star`` alone where the class fixes it), each derived once for every process
+    (``morphval.cache``), so that ``_limit`` and ``equilibria`` share those they both need."""
     from . import limit
 
     repeating = (cls.reference_length, cls.reference_mass, gravity_parameter(cls.mechanism))
-    return limit.mechanism_limits(cls.mechanism, limit.family_of(cls(), family), repeating,
-                                  cls.morph_star)
+    for i, at in enumerate(limit.mechanism_limits_at(
+            cls.mechanism, limit.family_of(cls(), family), repeating, cls.morph_star)):
+        yield cache.stored("mechanism.limit_at", (cls, family, i), at)
 
 
 @functools.lru_cache(maxsize=None)

@@ -323,6 +323,18 @@ class Lagrangian:
         return sp.Matrix(n, n, lambda i, j: done[min(i, j), max(i, j)])
 
     @functools.cached_property
+    def expanded_mass_matrix(self):
+        """M for its values, not its print: the Hessian of a small T as it comes, else the
+        quadratic form's entries expanded (``mass_matrix`` without its ``simplify`` or
+        ``tidy``)."""
+        import sympy as sp
+
+        if self.small:
+            return sp.hessian(self.T, self.qd)
+        n, M = len(self.q), self._quadratic
+        return sp.Matrix(n, n, lambda i, j: self.ring.expr(M[i][j]))
+
+    @functools.cached_property
     def gravity(self):
         """G = dV/dq (in ``ring`` on the structural path)."""
         import sympy as sp
