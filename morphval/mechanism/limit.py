@@ -787,8 +787,10 @@ def mechanism_limits_at(mech, family: Family, repeating=None, star=None, sign=No
 
 def _mechanism_arguments(mech, family: Family, repeating, star, sign) -> tuple:
     """``limits``' arguments after the Lagrangian for a described ``Mechanism``."""
-    return ([(p.name, p.unit) for p in mech.parameters], joint_units(mech), family, repeating,
-            star, sign if sign is not None else functools.partial(_rightward, mech, family.parameter))
+    if sign is None:
+        sign = functools.partial(_rightward, mech, family.parameter)
+    return [(p.name, p.unit) for p in mech.parameters], joint_units(mech), family, repeating, \
+        star, sign
 
 
 #: the fields of a description's parts that hold values (expressions of parameters)
@@ -951,4 +953,5 @@ def _reattach(mech, j, point, cart: str, axis):
 
 __all__ = ["MAX_ORDER", "family_of", "CartMass", "Condition", "Coordinate",
            "Family", "Limit", "epsilon", "joint_units", "laurent", "limits", "limits_at",
-           "mechanism_limits", "mechanism_limits_at", "lever_point", "morph", "morph_mechanism", "target_mechanism"]
+           "mechanism_limits", "mechanism_limits_at", "lever_point", "morph", "morph_mechanism",
+           "target_mechanism"]
