@@ -673,7 +673,7 @@ def limits_at(lagrangian: Lagrangian, parameters, coordinate_units, family: Fami
     growth, held, held_definitions = _growth(dim, family)
     # only the leading powers of epsilon of M's entries are read (``_is_zero`` decides them
     # exactly): M as it comes, not the printed M's simplify (40% of a described limit)
-    M = dim.lagrangian.expanded_mass_matrix.xreplace(growth)
+    M = dim.lagrangian.unsimplified_mass_matrix.xreplace(growth)
     equilibria, lengths = _equilibria(dim, M, dim.V.xreplace(growth), star)
     return [functools.partial(_limit_at, dim, family, growth, held, held_definitions, stars,
                               lengths, sign) for stars in equilibria]

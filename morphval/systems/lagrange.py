@@ -323,7 +323,7 @@ class Lagrangian:
         return sp.Matrix(n, n, lambda i, j: done[min(i, j), max(i, j)])
 
     @functools.cached_property
-    def expanded_mass_matrix(self):
+    def unsimplified_mass_matrix(self):
         """M for its values, not its print: the Hessian of a small T as it comes, else the
         quadratic form's entries expanded (``mass_matrix`` without its ``simplify`` or
         ``tidy``)."""
