@@ -44,6 +44,16 @@ def pytest_unconfigure(config):
         os.environ[cache.ENVIRONMENT] = outer
 
 
+@pytest.fixture(autouse=True)
+def _registry_left_as_found():
+    """Every test leaves ``SYSTEMS`` as it found it (one that registers a user's file asks
+    for ``loaded_files`` or ``registered``): a registration left behind would change what
+    later tests in the same process see, so that a test would pass or fail by its order."""
+    before = dict(S.SYSTEMS)
+    yield
+    assert dict(S.SYSTEMS) == before, "the test left systems registered or removed"
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

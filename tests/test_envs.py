@@ -130,9 +130,10 @@ def test_timing_and_tasks():
     gamma = env.physics.scaling.gamma
     assert env.control_timestep() == pytest.approx(0.05 * gamma, rel=1e-12)
     assert env.physics.timestep() == pytest.approx(0.005 * gamma, rel=1e-12)
-    offered = {name: envs.tasks(name) for name in SYSTEMS}
-    assert offered == {name: tuple(t for n, t in CASES if n == name) for name in SYSTEMS}
-    assert [n for n in SYSTEMS if "swingup" not in offered[n]] == list(BALANCE_ONLY)
+    names = list(dict.fromkeys(n for n, _ in CASES))  # the systems registered at collection
+    offered = {name: envs.tasks(name) for name in names}
+    assert offered == {name: tuple(t for n, t in CASES if n == name) for name in names}
+    assert [n for n in names if "swingup" not in offered[n]] == list(BALANCE_ONLY)
 
 
 @pytest.mark.parametrize("name", ["rotary_pendulum", "pendubot", "three_link"])

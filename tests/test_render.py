@@ -472,7 +472,8 @@ def test_ok_run_shorter_than_asked_is_frozen_with_a_notice(gl, tmp_path):
 
 # ---- each panel framed on what moves (issue 17, item 6) ---------------------------
 def _crane():
-    """The shipped boom crane (``examples/boom_crane.py``), registered."""
+    """The shipped boom crane (``examples/boom_crane.py``), registered (the test asks for
+    ``loaded_files``, which restores the registry afterwards)."""
     import pathlib
 
     from morphval.systems import load_file
@@ -518,7 +519,7 @@ FRAMED = ("boom_crane", "acrobot", "three_link", "rotary_double_pendulum", "rota
 
 
 @pytest.mark.parametrize("name", FRAMED)
-def test_moving_parts_span_a_third_of_each_panel(gl, name):
+def test_moving_parts_span_a_third_of_each_panel(gl, loaded_files, name):
     cls = _crane() if name == "boom_crane" else SYSTEMS[name]
     q0, qd0 = ([0.0, 0.3], [0.0, 0.0]) if name == "boom_crane" else START[name]
     panels = _side_panels(cls(), None, q0, qd0)
@@ -531,7 +532,7 @@ def test_moving_parts_span_a_third_of_each_panel(gl, name):
             p.view.close()
 
 
-def test_crane_boom_does_not_hide_the_cable_and_load(gl):
+def test_crane_boom_does_not_hide_the_cable_and_load(gl, loaded_files):
     """Every pixel the cable and load would cover alone is seen (the boom drawn 0.2 m thick
     hid 43 % of them: 70 of 123 px seen at 320x240, the load's sphere only)."""
     panels = _side_panels(_crane()(), None, [0.0, 0.3], [0.0, 0.0])
