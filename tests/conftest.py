@@ -44,6 +44,23 @@ def pytest_unconfigure(config):
         os.environ[cache.ENVIRONMENT] = outer
 
 
+def module_fixtures(item) -> list[str]:
+    """The module-scoped fixtures ``item`` uses."""
+    defs = getattr(item, "_fixtureinfo", None)
+    return [name for name, chain in (defs.name2fixturedefs.items() if defs else ())
+            if chain and chain[-1].scope == "module"]
+
+
+def pytest_collection_modifyitems(config, items):
+    """The tests that use a module-scoped fixture run on one xdist worker
+    (``--dist loadgroup``, group: their module): a module fixture is built once in each
+    worker that runs a test using it, and the default run's two workers each built the
+    slow ones (the sampled-data runs, 8 s; the atlas's sweep) twice over."""
+    for item in items:
+        if module_fixtures(item) and not item.get_closest_marker("xdist_group"):
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+
+
 @pytest.fixture(autouse=True)
 def _registry_left_as_found():
     """Every test leaves ``SYSTEMS`` as it found it (one that registers a user's file asks
