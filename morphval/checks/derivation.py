@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 
 import sympy as sp
+from sympy.matrices.normalforms import hermite_normal_form
 
 from .. import cache
 from ..systems import System, lookup
@@ -62,12 +63,13 @@ def stored(lag: Lagrangian) -> StoredLagrangian:
 # --------------------------------------------------------------------------
 # Checks of the code's forms against the derivation
 def is_zero(expr) -> bool:
-    """True when a sympy expression (or Matrix) vanishes identically: not where it is
-    nonzero at a point (``nonzero_somewhere``), proved by ``trig_polynomial_zero``, else
-    where it simplifies to zero."""
+    """True when a sympy expression (or Matrix) vanishes identically: proved by
+    ``trig_polynomial_zero``, else not where it is nonzero at a point
+    (``nonzero_somewhere``) and where it simplifies to zero. A proof settles the
+    question, so the screen and simplify, which could only agree, are skipped."""
     items = expr if isinstance(expr, sp.MatrixBase) else [expr]
-    return all(not nonzero_somewhere(e) and (
-        trig_polynomial_zero(e) or sp.simplify(sp.expand_trig(sp.expand(e))) == 0)
+    return all(trig_polynomial_zero(e) or (
+        not nonzero_somewhere(e) and sp.simplify(sp.expand_trig(sp.expand(e))) == 0)
         for e in items)
 
 
@@ -95,19 +97,31 @@ def nonzero_somewhere(e, points: int = 2) -> bool:
 
 
 def trig_polynomial_zero(e) -> bool:
-    """An exact, fast proof that ``e`` vanishes identically: the numerator of
-    expand_trig(e), with each sin(a), cos(a) a variable s_a, c_a, lies in the ideal of the
-    s_a^2 + c_a^2 - 1 (their leading terms being coprime, they are their own Groebner
-    basis, so the remainder on division decides membership: Cox, Little & O'Shea,
-    *Ideals, Varieties, and Algorithms*, section 2.6). True is a proof; False means only
-    "not shown so" (other functions, or roots of the trig variables), where
+    """An exact, fast proof that ``e`` vanishes identically.
+
+    Its sines and cosines are first written in those of a few basis angles t_j: every
+    angle a_i of ``e`` is an integer combination a_i = sum_j n_ij t_j (``angle_lattice``),
+    so sin a_i and cos a_i are polynomials in the s_j = sin t_j, c_j = cos t_j by the
+    addition formulas sin(a +- b) = sin a cos b +- cos a sin b, cos(a +- b) = cos a cos b
+    -+ sin a sin b (``sp.expand_trig``), identities for every value of the parameters.
+    Related angles (the ball on the arc's R phi/(R + R_o), R_o phi/(R + R_o) and their
+    sum phi) so become one pair of variables each, not independent ones. ``e`` then
+    vanishes identically if the numerator of its rewritten form lies in the ideal of the
+    s_j^2 + c_j^2 - 1, which vanish at every value of the t_j (their leading terms being
+    coprime, they are their own Groebner basis, so the remainder on division decides
+    membership: Cox, Little & O'Shea, *Ideals, Varieties, and Algorithms*, section 2.6).
+    True is a proof; False means only "not shown so" (other functions, roots of the trig
+    variables, or angles whose relation is not one of integer multiples), where
     ``sp.simplify`` must decide."""
-    e = sp.numer(sp.together(sp.expand_trig(sp.expand(sp.sympify(e)))))
-    angles = sorted({f.args[0] for f in e.atoms(sp.sin, sp.cos)}, key=str)
-    s = [sp.Dummy(f"s{i}") for i in range(len(angles))]
-    c = [sp.Dummy(f"c{i}") for i in range(len(angles))]
-    e = sp.expand(e.xreplace({f(a): v[i] for i, a in enumerate(angles)
-                              for f, v in ((sp.sin, s), (sp.cos, c))}))
+    e = sp.expand(sp.sympify(e))
+    angles = sorted({f.args[0] for f in e.atoms(sp.sin, sp.cos)}, key=sp.default_sort_key)
+    multiples, rank = angle_lattice(angles)
+    t = [sp.Dummy(f"t{j}") for j in range(rank)]
+    s, c = [sp.Dummy(f"s{j}") for j in range(rank)], [sp.Dummy(f"c{j}") for j in range(rank)]
+    basis = {f(tj): v for tj, sj, cj in zip(t, s, c) for f, v in ((sp.sin, sj), (sp.cos, cj))}
+    rewrite = {f(a): sp.expand_trig(f(sum(n * tj for n, tj in zip(row, t)))).xreplace(basis)
+               for a, row in zip(angles, multiples) for f in (sp.sin, sp.cos)}
+    e = sp.expand(sp.numer(sp.together(e.xreplace(rewrite))))
     if e == 0:
         return True
     trig = set(s + c)
@@ -117,6 +131,40 @@ def trig_polynomial_zero(e) -> bool:
     gens = [*s, *c, *sorted(e.free_symbols - trig, key=str)]
     ideal = [si ** 2 + ci ** 2 - 1 for si, ci in zip(s, c)]
     return sp.reduced(e, ideal, *gens, order="lex")[1] == 0
+
+
+def angle_lattice(angles) -> tuple[list[list], int]:
+    """Integer coordinates of ``angles`` on a basis of the lattice they span: rows n_i
+    with a_i = sum_j n_ij t_j for r linearly independent t_j, and r.
+
+    Over a common denominator D the angles' numerators a_i D are rational combinations of
+    their terms (products of symbols, a term with an irrational factor counted whole); the
+    integer lattice those vectors span has a basis, the columns of its Hermite normal form
+    (Cohen, *A Course in Computational Algebraic Number Theory*, section 2.4.3), on which
+    each a_i has integer coordinates: R phi/(R + R_o), R_o phi/(R + R_o) and phi are (1, 0),
+    (0, 1) and (1, 1); phi and 2 phi are 1 and 2 on the basis phi."""
+    if not angles:
+        return [], 0
+    parts = [sp.fraction(sp.together(a)) for a in angles]
+    common = functools.reduce(sp.lcm, [d for _, d in parts])
+    vectors = [_rational_terms(sp.expand(n * sp.cancel(common / d))) for n, d in parts]
+    terms = sorted(set().union(*vectors), key=sp.default_sort_key)
+    scale = functools.reduce(sp.ilcm, [x.q for v in vectors for x in v.values()], 1)
+    A = sp.Matrix(len(terms), len(angles), lambda k, i: vectors[i].get(terms[k], 0) * scale)
+    W = hermite_normal_form(A)
+    coordinates = W.gauss_jordan_solve(A)[0]
+    return [list(coordinates[:, i]) for i in range(len(angles))], W.cols
+
+
+def _rational_terms(p) -> dict:
+    """The polynomial ``p`` as {term: rational coefficient}."""
+    out: dict = {}
+    for term in sp.Add.make_args(p):
+        coefficient, rest = term.as_coeff_Mul()
+        if not coefficient.is_Rational:
+            coefficient, rest = sp.S.One, term
+        out[rest] = out.get(rest, 0) + coefficient
+    return out
 
 
 def damped_bias(d: Lagrangian):
@@ -152,10 +200,16 @@ def dimensionless_substitution(system: System):
 
 
 def check_dimensionless(system: System) -> dict[str, bool]:
-    """The code's dimensionless form is the derived full one rescaled (module docstring of base).
+    """The code's dimensionless form is the derived full one rescaled (module docstring of
+    base): each of ``dimensionless_differences`` vanishes."""
+    return {n: is_zero(v) for n, v in dimensionless_differences(system).items()}
+
+
+def dimensionless_differences(system: System) -> dict[str, sp.Matrix]:
+    """The code's dimensionless M, C q', G and B less the derived full form rescaled:
 
     M_n = E M S^-1, C_n qn' qn' = gamma^2 E (C q' q'), G_n = gamma^2 E G,
-    B_n s_u = gamma^2 E B: exact identities in the parameters.
+    B_n s_u = gamma^2 E B: exact identities in the parameters, so each difference is 0.
     """
     d, k, to_params, qn, qnd, terms, gamma = dimensionless_substitution(system)
     p = system.Params.symbols()
@@ -169,10 +223,10 @@ def check_dimensionless(system: System) -> dict[str, bool]:
     Gn = e.gravity(qn).subs(to_params)
     Cn = (e.bias(qn, qnd) - e.gravity(qn)).subs(to_params)
     Bn = e.input_matrix().subs(to_params)
-    return {"M": is_zero(Mn - E * d.mass_matrix * S_inv),
-            "Cqd": is_zero(Cn - gamma ** 2 * E * (damped_bias(d) - d.gravity)),
-            "G": is_zero(Gn - gamma ** 2 * E * d.gravity),
-            "B": is_zero(Bn * sp.diag(*terms["s_u"]) - gamma ** 2 * E * d.B)}
+    return {"M": Mn - E * d.mass_matrix * S_inv,
+            "Cqd": Cn - gamma ** 2 * E * (damped_bias(d) - d.gravity),
+            "G": Gn - gamma ** 2 * E * d.gravity,
+            "B": Bn * sp.diag(*terms["s_u"]) - gamma ** 2 * E * d.B}
 
 
 # --------------------------------------------------------------------------
