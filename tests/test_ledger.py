@@ -8,6 +8,7 @@ printed relation must hold except those that inherit an erratum of
 package's list of motion-equation errata (the ledger does not cover the
 control laws or the nomenclature).
 """
+import importlib.util
 import pathlib
 import re
 import shutil
@@ -41,18 +42,27 @@ def start(script):
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
 
 
-#: the tests that read the scripts' outputs run on one xdist worker (``--dist loadgroup``),
-#: so that the module fixture runs the five scripts once, not once per worker
-SCRIPTS_RUN_ONCE = pytest.mark.xdist_group("ledger")
+#: the sections whose equations each script transcribes (an erratum's equation starts with one)
+SECTIONS = {
+    "ch3_1_ball_beam.py": ("3.1.",),
+    "ch3_2_ball_arc.py": ("3.2.", "3.3."),
+    "ch4_cart_rotary.py": ("4.",),
+    "ch5_pendubot.py": ("5.",),
+    "ch6_two_link.py": ("6.",),
+}
+#: one test group per script: ``--dist loadgroup`` sends the tests reading a script's output
+#: to one xdist worker, so each script runs once in a session, and the five spread over the
+#: workers like any other tests
+SCRIPTS = [pytest.param(name, marks=pytest.mark.xdist_group(f"ledger-{name}"), id=name[:-3])
+           for name in RELATIONS]
 
 
-@pytest.fixture(scope="module")
-def outputs():
-    """Run the five scripts concurrently: name -> (output, exit status). A few minutes of CPU in
-    all; 1800 s bounds a hung script generously (two cores shared by busy jobs took 10 to
-    18 min over the five)."""
-    procs = {name: start(LEDGER / name) for name in RELATIONS}
-    return {name: (p.communicate(timeout=1800)[0], p.returncode) for name, p in procs.items()}
+@pytest.fixture(scope="module", params=SCRIPTS)
+def run(request):
+    """One script run: (name, output, exit status). Up to a minute of CPU each; 1800 s bounds
+    a hung script generously (two cores shared by busy jobs took 10 to 18 min over the five)."""
+    proc = start(LEDGER / request.param)
+    return request.param, proc.communicate(timeout=1800)[0], proc.returncode
 
 
 def verdicts(text):
@@ -73,32 +83,39 @@ def incomplete(text, status, relations):
     return why
 
 
+def motion_errata():
+    return {e.equation for e in ERRATA if e.topic == "motion"}
+
+
 def test_the_declared_counts_are_the_scripts_checks():
     on_disk = sorted(p.name for p in LEDGER.glob("ch*.py"))
-    assert on_disk == sorted(RELATIONS)
+    assert on_disk == sorted(RELATIONS) == sorted(SECTIONS)
     for name, relations in RELATIONS.items():
         assert len(re.findall(r"\bchk\(", (LEDGER / name).read_text())) == relations, name
 
 
-@SCRIPTS_RUN_ONCE
-def test_every_script_runs_to_the_end(outputs):
-    for name, (text, status) in outputs.items():
-        why = incomplete(text, status, RELATIONS[name])
-        assert not why, f"{name}: {why}\n{text[-2000:]}"
+def test_every_motion_erratum_is_in_one_scripts_sections():
+    """So that the errata each script finds in its own sections are, together, the list."""
+    for equation in motion_errata():
+        assert len([n for n, s in SECTIONS.items() if equation.startswith(s)]) == 1, equation
 
 
-@SCRIPTS_RUN_ONCE
-def test_every_printed_equation_holds_or_is_an_erratum(outputs):
-    for name, (text, _) in outputs.items():
-        bad = [" ".join(v) for v in verdicts(text) if v[0] in ("FAIL", "ERRATUM-HOLDS")]
-        assert not bad, f"{name}: {bad}"
+def test_the_script_runs_to_the_end(run):
+    name, text, status = run
+    why = incomplete(text, status, RELATIONS[name])
+    assert not why, f"{name}: {why}\n{text[-2000:]}"
 
 
-@SCRIPTS_RUN_ONCE
-def test_ledger_errata_are_the_package_errata(outputs):
-    found = {eq for text, _ in outputs.values() for tag, eq in verdicts(text) if tag == "ERRATUM"}
-    listed = {e.equation for e in ERRATA if e.topic == "motion"}
-    assert found == listed
+def test_every_printed_equation_holds_or_is_an_erratum(run):
+    name, text, _ = run
+    bad = [" ".join(v) for v in verdicts(text) if v[0] in ("FAIL", "ERRATUM-HOLDS")]
+    assert not bad, f"{name}: {bad}"
+
+
+def test_the_scripts_errata_are_the_package_errata_of_its_sections(run):
+    name, text, _ = run
+    found = {eq for tag, eq in verdicts(text) if tag == "ERRATUM"}
+    assert found == {eq for eq in motion_errata() if eq.startswith(SECTIONS[name])}
 
 
 def test_a_script_that_crashes_midway_fails(tmp_path):
@@ -118,23 +135,39 @@ def test_a_script_that_crashes_midway_fails(tmp_path):
                    "summary line [], expected [27]"]
 
 
-def test_the_fast_zero_proof_proves_identities_and_never_a_nonzero():
-    """The fast exact test the ledger and the package's checks share
-    (``derivation.trig_polynomial_zero``) proves trig identities of sums, rational ones
-    included, and never calls a nonzero expression zero (there it may only decline, and
-    ``is_zero`` falls back to simplify)."""
+def ledger_module(name):
+    """tests/ledger/<name>.py imported under a name of its own (it seeds nothing)."""
+    spec = importlib.util.spec_from_file_location(f"ledger_{name}", LEDGER / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_fast_zero_proofs_prove_identities_and_never_a_nonzero():
+    """The two exact zero proofs, written apart (the package's ``trig_polynomial_zero``:
+    the angles' integer lattice and division by a Groebner basis; the ledger's
+    ``circle_zero``: pairwise sums and multiples and the circle's normal form), prove trig
+    identities of sums, rational and related angles included, and never call a nonzero
+    expression zero (there they may only decline, and each ``is_zero`` falls back to
+    simplify)."""
     import sympy as sp
 
     from morphval.checks.derivation import is_zero, trig_polynomial_zero
 
+    common = ledger_module("common")
     a, b, m, R = sp.symbols("a b m R", positive=True)
+    c = R * a / (R + m)  # with m a / (R + m), a sum a
     identities = [sp.sin(a) ** 2 + sp.cos(a) ** 2 - 1,
                   sp.cos(a + b) - sp.cos(a) * sp.cos(b) + sp.sin(a) * sp.sin(b),
                   m * R * sp.sin(2 * a) / (R + m) - 2 * m * R * sp.sin(a) * sp.cos(a) / (m + R),
-                  (sp.cos(a - b) ** 2 - 1) / m + sp.sin(a - b) ** 2 / m]
-    assert all(trig_polynomial_zero(e) for e in identities)
+                  (sp.cos(a - b) ** 2 - 1) / m + sp.sin(a - b) ** 2 / m,
+                  sp.sin(a) - sp.sin(c) * sp.cos(a - c) - sp.cos(c) * sp.sin(a - c),
+                  sp.cos(3 * c) - 4 * sp.cos(c) ** 3 + 3 * sp.cos(c)]
     nonzero = [sp.sin(a) ** 2 - sp.cos(a) ** 2, sp.cos(a + b) - sp.cos(a) * sp.cos(b),
-               sp.sin(a) - a, sp.sqrt(1 - sp.sin(a) ** 2) + sp.cos(a), m / R - 1]
-    assert not any(trig_polynomial_zero(e) for e in nonzero)
-    assert all(is_zero(e) for e in identities)
-    assert not any(is_zero(e) for e in nonzero)
+               sp.sin(a) - a, sp.sqrt(1 - sp.sin(a) ** 2) + sp.cos(a), m / R - 1,
+               sp.sin(a) - sp.sin(c) * sp.cos(a - c), sp.cos(3 * c) - sp.cos(c) ** 3]
+    for prove, zero in ((trig_polynomial_zero, is_zero), (common.circle_zero, common.is_zero)):
+        assert all(prove(e) for e in identities), prove
+        assert not any(prove(e) for e in nonzero), prove
+        assert all(zero(e) for e in identities), zero
+        assert not any(zero(e) for e in nonzero), zero

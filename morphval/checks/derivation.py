@@ -307,11 +307,13 @@ def check_morph(system: System, family: str) -> dict[str, bool]:
 
 
 def leading_order(expr, max_order: int = 4):
-    """The lowest power p of epsilon in ``expr`` (None where expr -> 0 identically)."""
+    """The lowest power p of epsilon in ``expr`` (None where expr -> 0 identically): the
+    first p at which lim expr / epsilon^p is not ``is_zero`` (nonzero at a point, mostly,
+    rather than simplified)."""
     if is_zero(expr):
         return None
     for p in range(0, max_order + 1):
-        if sp.simplify(sp.limit(expr / EPSILON ** p, EPSILON, 0)) != 0:
+        if not is_zero(sp.limit(expr / EPSILON ** p, EPSILON, 0)):
             return p
     raise ArithmeticError(f"no nonzero term up to epsilon^{max_order} in {expr}")
 

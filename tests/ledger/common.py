@@ -4,12 +4,10 @@ import random
 import sympy as sp
 from sympy import sin, cos, pi, Rational, Matrix, symbols, simplify
 
-# the exact zero proof (polynomial division modulo sin^2 + cos^2 - 1) is not physics: the
-# ledger shares the package's rather than keep a copy
-from morphval.checks.derivation import trig_polynomial_zero
 from morphval.systems.lagrange import Lagrangian
 
-random.seed(0)  # the numeric screen in is_zero draws random points
+#: the numeric screen's random points (its own generator: importing this module seeds nothing)
+DRAW = random.Random(0)
 
 RESULTS = []
 
@@ -41,30 +39,96 @@ def split_MCG(E, qds, qdds):
     return M.applyfunc(sp.expand), Cq.applyfunc(sp.expand), G.applyfunc(sp.expand)
 
 
-def is_zero(e, numeric_only=False):
-    """Symbolic zero test, with a numeric cross-check at random points."""
+def is_zero(e):
+    """Whether e vanishes identically: proved by ``circle_zero``, else not nonzero at four
+    random rational points (to 30 digits) and simplified to zero."""
     e = sp.sympify(e)
-    if e == 0:
+    if e == 0 or circle_zero(e):
         return True
     free = sorted(e.free_symbols, key=str)
-    # numeric screen first
     for _ in range(4):
-        vals = {s: sp.Rational(random.randint(11, 97), random.randint(7, 31)) for s in free}
+        vals = {s: sp.Rational(DRAW.randint(11, 97), DRAW.randint(7, 31)) for s in free}
         try:
             v = complex(e.subs(vals).evalf(30))
         except Exception:
             v = None
         if v is not None and abs(v) > 1e-18:
             return False
-    if numeric_only:
-        return True
-    if trig_polynomial_zero(e):
-        return True
     z = sp.simplify(sp.expand(sp.expand_trig(e)))
     if z == 0:
         return True
     z = sp.trigsimp(z)
     return z == 0 or sp.simplify(z) == 0
+
+
+def circle_zero(e):
+    """An exact proof that e vanishes identically (True), or "not shown" (False).
+
+    Each angle that is the sum, difference or integer multiple of others (checked by
+    ``sp.cancel``) is written by the addition formulas in terms of them; the sine and cosine
+    of each remaining angle become variables s, c on the unit circle, and every c**k is
+    replaced by c**(k % 2) * (1 - s**2)**(k // 2), an identity on the circle. What is left is
+    the unique normal form modulo the s**2 + c**2 - 1: e vanishes identically if it is 0."""
+    e = sp.expand(e)
+    angles = sorted({f.args[0] for f in e.atoms(sp.sin, sp.cos)},
+                    key=lambda x: (sp.count_ops(x), sp.default_sort_key(x)))
+    basis, parts = [], {}
+    for x in angles:  # simplest first, so that a compound angle finds its parts
+        parts[x] = _parts(x, basis)
+        if parts[x] is None:
+            basis.append(x)
+    s = {x: sp.Dummy('s', real=True) for x in basis}
+    c = {x: sp.Dummy('c', real=True) for x in basis}
+
+    def sine_cosine(x):
+        if x in s:
+            return s[x], c[x]
+        how, a, b = parts[x]
+        sa, ca = sine_cosine(a)
+        if how == 'times':  # sin(n a), cos(n a) from (cos a + i sin a)**n (de Moivre)
+            z = sp.expand((ca + sp.I * sa) ** abs(b))
+            sn, cn = sp.im(z), sp.re(z)
+            return (sn if b > 0 else -sn), cn
+        sb, cb = sine_cosine(b)
+        sign = 1 if how == 'plus' else -1
+        return sa * cb + sign * ca * sb, ca * cb - sign * sa * sb
+
+    rewrite = {}
+    for x in angles:
+        sx, cx = sine_cosine(x)
+        rewrite[sin(x)], rewrite[cos(x)] = sx, cx
+    p = sp.expand(sp.numer(sp.together(e.xreplace(rewrite))))
+    circle = set(s.values()) | set(c.values())
+    if p == 0:
+        return True
+    if not basis or p.atoms(sp.Function) or any(
+            not q.exp.is_Integer for q in p.atoms(sp.Pow) if q.base.free_symbols & circle):
+        return False
+    cs = list(c.values())
+    sine_of = {c[x]: s[x] for x in basis}
+    normal = 0
+    for powers, coefficient in sp.Poly(p, *cs).as_dict().items():
+        term = coefficient
+        for cx, k in zip(cs, powers):
+            term *= cx ** (k % 2) * (1 - sine_of[cx] ** 2) ** (k // 2)
+        normal += term
+    return sp.expand(normal) == 0
+
+
+def _parts(x, basis):
+    """('plus' | 'minus', a, b) with x = a + b or a - b, or ('times', a, n) with x = n a, for
+    a, b among ``basis``; None if x is none of these."""
+    for i, a in enumerate(basis):
+        n = sp.cancel(x / a)
+        if n.is_Integer:
+            return 'times', a, int(n)
+        for b in basis[i + 1:]:
+            for how, sign in (('plus', 1), ('minus', -1)):
+                if sp.cancel(x - a - sign * b) == 0:
+                    return how, a, b
+            if sp.cancel(x - b + a) == 0:
+                return 'minus', b, a
+    return None
 
 
 def chk(name, expr, note="", erratum=None):
