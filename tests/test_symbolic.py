@@ -75,7 +75,7 @@ def test_the_zero_proof_on_related_angles_proves_only_identities():
                   sp.cos(phi / 3) ** 2 - (1 + sp.cos(2 * phi / 3)) / 2]
     assert all(dv.trig_polynomial_zero(e) for e in identities)
     nonzero = [sp.cos(phi) - sp.cos(a) * sp.cos(b),
-               sp.sin(phi) - sp.sin(a) * sp.cos(b) - sp.cos(a) * sp.sin(b) + sp.Rational(1, 10 ** 20),
+               identities[0] + sp.Rational(1, 10 ** 20),
                sp.sin(2 * a) - 2 * sp.sin(a) * sp.cos(b), sp.cos(a) - sp.cos(phi)]
     assert not any(dv.trig_polynomial_zero(e) for e in nonzero)
     assert not any(dv.is_zero(e) for e in nonzero)

@@ -104,15 +104,16 @@ def trig_polynomial_zero(e) -> bool:
     so sin a_i and cos a_i are polynomials in the s_j = sin t_j, c_j = cos t_j by the
     addition formulas sin(a +- b) = sin a cos b +- cos a sin b, cos(a +- b) = cos a cos b
     -+ sin a sin b (``sp.expand_trig``), identities for every value of the parameters.
-    Related angles (the ball on the arc's R phi/(R + R_o), R_o phi/(R + R_o) and their
-    sum phi) so become one pair of variables each, not independent ones. ``e`` then
-    vanishes identically if the numerator of its rewritten form lies in the ideal of the
-    s_j^2 + c_j^2 - 1, which vanish at every value of the t_j (their leading terms being
-    coprime, they are their own Groebner basis, so the remainder on division decides
-    membership: Cox, Little & O'Shea, *Ideals, Varieties, and Algorithms*, section 2.6).
-    True is a proof; False means only "not shown so" (other functions, roots of the trig
-    variables, or angles whose relation is not one of integer multiples), where
-    ``sp.simplify`` must decide."""
+    (A coordinate that was not an integer would leave a sine of a fraction of t_j, which
+    the proof declines.) Related angles (the ball on the arc's phi, theta, phi - theta and
+    phi again as phi (R + R_o)/(R_o (R/R_o + 1))) so share their variables rather than each
+    have its own. ``e`` then vanishes identically if the numerator of its rewritten form
+    lies in the ideal of the s_j^2 + c_j^2 - 1, which vanish at every value of the t_j
+    (their leading terms being coprime, they are their own Groebner basis, so the
+    remainder on division decides membership: Cox, Little & O'Shea, *Ideals, Varieties,
+    and Algorithms*, section 2.6). True is a proof; False means only "not shown so" (other
+    functions, roots of the trig variables, or angles whose relation is not one of integer
+    multiples), where ``sp.simplify`` must decide."""
     e = sp.expand(sp.sympify(e))
     angles = sorted({f.args[0] for f in e.atoms(sp.sin, sp.cos)}, key=sp.default_sort_key)
     multiples, rank = angle_lattice(angles)
@@ -140,7 +141,7 @@ def angle_lattice(angles) -> tuple[list[list], int]:
     Over a common denominator D the angles' numerators a_i D are rational combinations of
     their terms (products of symbols, a term with an irrational factor counted whole); the
     integer lattice those vectors span has a basis, the columns of its Hermite normal form
-    (Cohen, *A Course in Computational Algebraic Number Theory*, section 2.4.3), on which
+    (Cohen, *A Course in Computational Algebraic Number Theory*, algorithm 2.4.5), on which
     each a_i has integer coordinates: R phi/(R + R_o), R_o phi/(R + R_o) and phi are (1, 0),
     (0, 1) and (1, 1); phi and 2 phi are 1 and 2 on the basis phi."""
     if not angles:
@@ -157,7 +158,8 @@ def angle_lattice(angles) -> tuple[list[list], int]:
 
 
 def _rational_terms(p) -> dict:
-    """The polynomial ``p`` as {term: rational coefficient}."""
+    """The sum ``p`` as {term: rational coefficient} (a term whose coefficient is not
+    rational, a float's, counted whole with coefficient 1)."""
     out: dict = {}
     for term in sp.Add.make_args(p):
         coefficient, rest = term.as_coeff_Mul()
