@@ -63,36 +63,49 @@ def stored(lag: Lagrangian) -> StoredLagrangian:
 # --------------------------------------------------------------------------
 # Checks of the code's forms against the derivation
 def is_zero(expr) -> bool:
-    """True when a sympy expression (or Matrix) vanishes identically: proved by
-    ``trig_polynomial_zero``, else not where it is nonzero at a point
-    (``nonzero_somewhere``) and where it simplifies to zero. A proof settles the
-    question, so the screen and simplify, which could only agree, are skipped."""
+    """True when a sympy expression (or Matrix) vanishes identically: not where it is
+    nonzero at a point (``nonzero_somewhere``, cheap either way), and proved by
+    ``trig_polynomial_zero`` or, failing that, simplified to zero."""
     items = expr if isinstance(expr, sp.MatrixBase) else [expr]
-    return all(trig_polynomial_zero(e) or (
-        not nonzero_somewhere(e) and sp.simplify(sp.expand_trig(sp.expand(e))) == 0)
+    return all(not nonzero_somewhere(e) and (
+        trig_polynomial_zero(e) or sp.simplify(sp.expand_trig(sp.expand(e))) == 0)
         for e in items)
 
 
-#: a value above this at a point, evaluated to 30 digits, is not roundoff: an identity's
-#: residual there is about 1e-30 times its largest term, and terms would have to exceed
-#: 1e18 to reach it (the points' values lie in (1/3, 14), the checks' powers below 10)
+#: a value above this at a point, evaluated in 30-digit arithmetic, is not roundoff: an
+#: identity's residual there is the rounding of its terms, about 1e-30 times the largest,
+#: and terms would have to exceed 1e18 to reach it (the points' values lie in (1/3, 14),
+#: the checks' powers below 10)
 NONZERO = 1e-12
 
 
 def nonzero_somewhere(e, points: int = 2) -> bool:
     """Whether ``e`` is nonzero at one of ``points`` rational points (each symbol a fixed
-    pseudo-random value in (1/3, 14), evaluated to 30 digits): a proof that it does not
-    vanish identically, and far cheaper than failing to simplify it to zero."""
+    pseudo-random value in (1/3, 14)), evaluated in 30-digit floating point (mpmath, at a
+    fixed precision, so as cheap where ``e`` vanishes as elsewhere): a proof that it does
+    not vanish identically, and far cheaper than failing to prove or simplify it to zero.
+    A point where ``e`` cannot be evaluated (a pole, a function mpmath lacks) proves
+    nothing."""
     import random
+
+    import mpmath
 
     e = sp.sympify(e)
     free = sorted(e.free_symbols, key=str)
     draw = random.Random(len(free))
-    for _ in range(points):
-        at = {x: sp.Rational(draw.randint(11, 97), draw.randint(7, 31)) for x in free}
-        value = e.evalf(30, subs=at)
-        if value.is_finite and value.is_number and abs(complex(value)) > NONZERO:
-            return True
+    with mpmath.workdps(30):
+        try:
+            f = sp.lambdify(free, e, "mpmath")
+        except (NameError, TypeError, SyntaxError):
+            return False
+        for _ in range(points):
+            at = [mpmath.mpf(draw.randint(11, 97)) / draw.randint(7, 31) for _ in free]
+            try:
+                value = f(*at)
+            except (ArithmeticError, NameError, TypeError, ValueError):
+                continue
+            if mpmath.isfinite(value) and abs(value) > NONZERO:
+                return True
     return False
 
 
