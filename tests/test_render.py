@@ -106,7 +106,9 @@ def test_every_form_and_the_contact_variant_render(gl, tmp_path):
 
 
 # ---- the morph side by side -----------------------------------------------
-@pytest.mark.parametrize("name,multiple", [(n, m) for n in morphing() for m in (100, 1000)])
+#: at 100 times the default R or L1, where the two panels agree least; 1000 times is the
+#: same composition of the same panels (framing there: test_moving_part_framed_at_1000x_default)
+@pytest.mark.parametrize("name,multiple", [(n, 100) for n in morphing()])
 def test_side_by_side_every_pair(gl, tmp_path, name, multiple):
     W, H = VW, VH
     base = SYSTEMS[name]()
