@@ -13,7 +13,6 @@ its gantry target there; ``crosscheck`` measures order 1, not ~0 as about the in
 boom); stated with a target that is the limit nowhere it is a failed morph, exit 1,
 naming the first differing term.
 """
-import contextlib
 import functools
 import json
 import pathlib
@@ -41,28 +40,17 @@ THESIS_CASES = [(n, f) for n, f in MORPH_CASES if n in THESIS_STAR]
 
 
 @pytest.fixture
-def morphval(capsys):
+def morphval(capsys, loaded_files):
     """``morphval ARGS --system-file FILE...`` run by ``cli.main`` in this process (its exit
-    status, stdout and stderr), the registry restored to the package's own afterwards (a
-    fresh process for each cost ~1.5 s of start-up; tests/test_user_system.py runs the
-    file's commands as processes)."""
+    status, stdout and stderr), the registry restored to the package's own afterwards
+    (``loaded_files``; a fresh process for each cost ~1.5 s of start-up, and what a
+    process adds, exit codes seen by a shell, pipes, signals, is tests/test_cli_process.py's)."""
     def run(*args, files=(EXAMPLE,)):
         extra = [a for f in files for a in ("--system-file", f)]
-        with _registry_restored():
-            code = main([*args, *extra])
+        code = main([*args, *extra])
         out = capsys.readouterr()
         return types.SimpleNamespace(returncode=code, stdout=out.out, stderr=out.err)
     return run
-
-
-@contextlib.contextmanager
-def _registry_restored():
-    saved = dict(S.SYSTEMS)
-    try:
-        yield
-    finally:
-        S.SYSTEMS.clear()
-        S.SYSTEMS.update(saved)
 
 
 def _family(name, family=None):
@@ -219,14 +207,13 @@ def test_with_no_stated_target_derive_lists_the_limit_at_every_equilibrium():
     assert text.count("lim gravity") == 2 and summary.passed(doc)  # above, and the hanging one's
 
 
-def test_every_form_of_the_hanging_crane_is_about_the_hanging_boom():
+def test_every_form_of_the_hanging_crane_is_about_the_hanging_boom(loaded_files):
     """The scaling every command maps states with (``crosscheck``, ``study``, ``lqr``,
     ``basin``, ``render``, ``envs.load``) has q1* = 0, and balance starts the environment's
     boom hanging (|q1| O(0.01) rad, not near pi, the inverted boom)."""
-    with _registry_restored():
-        S.load_file(EXAMPLE)
-        assert list(S.get("hanging_crane").scaling().q0) == [0.0, 0.0]
-        env = envs.load("hanging_crane", "balance", random=0)
+    S.load_file(EXAMPLE)
+    assert list(S.get("hanging_crane").scaling().q0) == [0.0, 0.0]
+    env = envs.load("hanging_crane", "balance", random=0)
     env.reset()
     assert abs(env.physics.data.qpos[0]) < 0.1, env.physics.data.qpos
 
