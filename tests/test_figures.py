@@ -62,7 +62,9 @@ def lay_out(fig):
     fig.draw_without_rendering()
 
 
-def assert_labelled(fig):
+def assert_labelled_and_legible(fig):
+    """Laid out once, as a draw lays it out: every axis says its quantity and [unit], tick
+    labels and legends are at least 8 pt, and no legend covers an axes' data."""
     lay_out(fig)
     for ax in data_axes(fig):
         for label in (ax.get_xlabel(), ax.get_ylabel()):
@@ -72,14 +74,6 @@ def assert_labelled(fig):
         assert UNIT.search(ax.get_ylabel()), f"y label {ax.get_ylabel()!r} has no [unit]"
         for text in ax.get_xticklabels() + ax.get_yticklabels():
             assert text.get_fontsize() >= 8
-
-
-def legends(fig):
-    return list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
-
-
-def assert_legends_legible_and_off_the_data(fig):
-    lay_out(fig)
     renderer = fig.canvas.get_renderer()
     found = legends(fig)
     assert found, "no legend"
@@ -91,6 +85,10 @@ def assert_legends_legible_and_off_the_data(fig):
                 f"legend {[t.get_text() for t in legend.get_texts()]} covers an axes' data"
 
 
+def legends(fig):
+    return list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+
+
 # ---- Figures 4.2-6.3 -------------------------------------------------------------------
 def test_every_thesis_figure_is_built(built):
     assert set(built) == set(figures.FIGURES)
@@ -99,8 +97,7 @@ def test_every_thesis_figure_is_built(built):
 @pytest.mark.parametrize("key", list(figures.FIGURES))
 def test_figure_axes_carry_quantity_and_unit(built, key):
     fig = built[key]
-    assert_labelled(fig)
-    assert_legends_legible_and_off_the_data(fig)
+    assert_labelled_and_legible(fig)
     bottom = [ax for ax in data_axes(fig) if ax.get_xlabel()]
     assert bottom and all("t [s]" in ax.get_xlabel() for ax in bottom)
 
@@ -170,8 +167,7 @@ def test_coordinate_units_come_from_the_joints():
 def test_scenarios_figure_labelled(runs):
     fig = report.scenarios_figure(list(runs.values()))
     try:
-        assert_labelled(fig)
-        assert_legends_legible_and_off_the_data(fig)
+        assert_labelled_and_legible(fig)
         for ax in data_axes(fig):
             assert ax.get_xlabel() == "time t [s]"
             assert ax.get_ylabel().startswith("q - q_goal [")
@@ -192,8 +188,7 @@ def test_convergence_figure_labelled():
                            "errors": list(2.0 / values), "order": 1.0, "expected_order": 1})
     fig = report.convergence_figure(morphs)
     try:
-        assert_labelled(fig)
-        assert_legends_legible_and_off_the_data(fig)
+        assert_labelled_and_legible(fig)
         assert [ax.get_xlabel() for ax in data_axes(fig)] == ["growth parameter R [m]",
                                                               "growth parameter L1 [m]"]
         assert all(ax.get_xscale() == ax.get_yscale() == "log" for ax in data_axes(fig))
@@ -277,34 +272,46 @@ def _basin_doc():
             "target_basin": rows, "target_fraction": 0.5}
 
 
+class Saved(list):
+    """The figures handed to ``figures.save``, and ``drawn``: for each, its box and its
+    titles' (text, box) in the saved PNG's pixels, as the PNG's own draw placed them."""
+
+    def __init__(self):
+        super().__init__()
+        self.drawn = []
+
+
 @pytest.fixture
 def saved(monkeypatch):
     """The figures the producers hand to ``figures.save`` (which fits and closes them)."""
-    out = []
+    out = Saved()
     real = figures.save
 
     def keep(fig, path, dpi=110):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
 
+        def placed(event):  # every draw's, the last (the PNG's) kept
+            last[:] = [fig.bbox.frozen(), [(t.get_text(), t.get_window_extent(event.renderer))
+                                           for t in figures.titles(fig)]]
+        last = []
+        fig.canvas.mpl_connect("draw_event", placed)
         real(fig, path, dpi)
         FigureCanvasAgg(fig)  # closing left it a canvas that cannot draw
         out.append(fig)
+        out.drawn.append(tuple(last))
     monkeypatch.setattr(figures, "save", keep)
     return out
 
 
-def assert_titles_inside(fig):
-    lay_out(fig)
-    renderer = fig.canvas.get_renderer()
-    found = figures.titles(fig)
-    assert found
-    for text in found:
-        box = text.get_window_extent(renderer)
-        assert fig.bbox.x0 <= box.x0 and box.x1 <= fig.bbox.x1 and \
-            fig.bbox.y0 <= box.y0 and box.y1 <= fig.bbox.y1, (text.get_text(), box, fig.bbox)
+def assert_titles_inside(bbox, titles):
+    assert titles
+    for text, box in titles:
+        assert bbox.x0 <= box.x0 and box.x1 <= bbox.x1 and \
+            bbox.y0 <= box.y0 and box.y1 <= bbox.y1, (text, box, bbox)
 
 
 def test_every_producers_titles_fit(saved, tmp_path, runs):
+    """Every title inside its figure, in the PNG ``save`` wrote (its draw's own placing)."""
     from morphval.studies import basin as B
     from morphval.studies import lqr as L
     from morphval.studies import study as ST
@@ -314,9 +321,9 @@ def test_every_producers_titles_fit(saved, tmp_path, runs):
     report.plot_convergence(_morphs(7), str(tmp_path / "morphs.png"))
     L.plot(_lqr_doc(), str(tmp_path / "lqr.png"))
     figures.draw(runs, str(tmp_path))
-    assert len(saved) == 4 + len(figures.FIGURES)
-    for fig in saved:
-        assert_titles_inside(fig)
+    assert len(saved) == len(saved.drawn) == 4 + len(figures.FIGURES)
+    for bbox, titles in saved.drawn:
+        assert_titles_inside(bbox, titles)
 
 
 def test_study_plot_shows_both_errors_and_its_legend_covers_no_point(saved, tmp_path):
@@ -358,8 +365,7 @@ def test_convergence_figure_of_seven_morphs_is_a_grid(tmp_path):
         width, height = fig.get_size_inches()
         assert 0.5 <= width / height <= 2
         assert len(data_axes(fig)) == 7
-        assert_labelled(fig)
-        assert_legends_legible_and_off_the_data(fig)
+        assert_labelled_and_legible(fig)
     finally:
         plt.close(fig)
 
