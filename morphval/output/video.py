@@ -25,40 +25,54 @@ def check_output(path, fps, width, height) -> str:
 
 
 class VideoOut:
-    """H.264 mp4 through mediapy and imageio-ffmpeg's ffmpeg, written atomically."""
+    """H.264 mp4 through imageio-ffmpeg's ffmpeg, written atomically: RGB frames piped to
+    it as raw video, the command the one mediapy's ``VideoWriter`` builds for these
+    settings, argument for argument (the same bytes, without importing mediapy, which
+    imports IPython and pyplot: ~2 CPU s a process)."""
 
     def __init__(self, path: str, fps: float, width: int, height: int):
-        import imageio_ffmpeg
-        import mediapy
-
-        mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
-        self.path = path
+        self.path, self.fps, self.width, self.height = path, fps, width, height
         self.tmp = f"{path[:-4]}.partial-{os.getpid()}.mp4"
-        self.writer = mediapy.VideoWriter(self.tmp, (height, width), fps=fps, codec="h264",
-                                          crf=18, ffmpeg_args=["-preset", "veryfast",
-                                                                "-movflags", "+faststart"])
         self.frames = 0
 
     def __enter__(self):
-        self.writer.__enter__()
+        import subprocess
+
+        import imageio_ffmpeg
+
+        self.ffmpeg = subprocess.Popen(
+            [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-f", "rawvideo",
+             "-vcodec", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{self.width}x{self.height}",
+             "-r", f"{self.fps}", "-i", "-", "-an", "-vcodec", "h264", "-pix_fmt", "yuv420p",
+             "-vb", "0", "-crf", "18", "-preset", "veryfast", "-movflags", "+faststart",
+             "-y", self.tmp], stdin=subprocess.PIPE, stderr=subprocess.PIPE)
         return self
 
     def add(self, frame: np.ndarray) -> None:
-        self.writer.add_image(np.ascontiguousarray(frame))
+        frame = np.ascontiguousarray(frame)
+        if frame.dtype != np.uint8 or frame.shape != (self.height, self.width, 3):
+            raise ValueError(f"frame {frame.shape} {frame.dtype} is not "
+                             f"{self.height} x {self.width} x 3 uint8")
+        self.ffmpeg.stdin.write(frame.tobytes())
         self.frames += 1
 
     def __exit__(self, exc_type, *rest):
         """Finish the file and give it its name; or, when the frames' loop failed (an
-        interrupt, a render error), discard it: the temporary file is removed, and
-        ffmpeg's own failure to close (a Ctrl-C reaches it too, and it stops mid-frame)
-        is not allowed to hide the exception that ended the loop."""
+        interrupt, a render error), discard it: ffmpeg is stopped, the temporary file
+        removed, and ffmpeg's own failure to close (a Ctrl-C reaches it too, and it stops
+        mid-frame) is not allowed to hide the exception that ended the loop."""
         try:
+            with contextlib.suppress(BrokenPipeError):  # ffmpeg stopped: its code says
+                self.ffmpeg.stdin.close()
+            if exc_type is not None:
+                self.ffmpeg.kill()
+            code = self.ffmpeg.wait()
+            said = self.ffmpeg.stderr.read().decode(errors="replace")
+            self.ffmpeg.stderr.close()
             if exc_type is None:
-                self.writer.__exit__(None, None, None)
+                if code:
+                    raise RuntimeError(f"Error writing '{self.tmp}': {said}")
                 os.replace(self.tmp, self.path)
-            else:
-                with contextlib.suppress(Exception):
-                    self.writer.__exit__(exc_type, *rest)
         finally:
             if os.path.exists(self.tmp):
                 os.remove(self.tmp)
