@@ -7,6 +7,7 @@ what is checked here is the drawing, not the verdicts (tests/test_scenarios.py).
 """
 import dataclasses
 import logging
+import os
 import re
 
 import numpy as np
@@ -272,34 +273,36 @@ def _basin_doc():
             "target_basin": rows, "target_fraction": 0.5}
 
 
-class Saved(list):
-    """The figures handed to ``figures.save``, and ``drawn``: for each, its box and its
-    titles' (text, box) in the saved PNG's pixels, as the PNG's own draw placed them."""
+@pytest.fixture(scope="module")
+def saved(runs, tmp_path_factory):
+    """name -> (figure, drawn) for every figure a producer hands to ``figures.save`` (which
+    fits and closes it): the study, basin, seven morphs' convergence and LQR plots and the
+    thesis figures; ``drawn``: the figure's box and its titles' (text, box) in the saved
+    PNG's pixels, as the PNG's own draw placed them (the last draw's)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    def __init__(self):
-        super().__init__()
-        self.drawn = []
+    from morphval.studies import basin as B
+    from morphval.studies import lqr as L
+    from morphval.studies import study as ST
 
-
-@pytest.fixture
-def saved(monkeypatch):
-    """The figures the producers hand to ``figures.save`` (which fits and closes them)."""
-    out = Saved()
-    real = figures.save
+    out, real, folder = {}, figures.save, tmp_path_factory.mktemp("saved")
 
     def keep(fig, path, dpi=110):
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-        def placed(event):  # every draw's, the last (the PNG's) kept
-            last[:] = [fig.bbox.frozen(), [(t.get_text(), t.get_window_extent(event.renderer))
-                                           for t in figures.titles(fig)]]
-        last = []
+        def placed(event):
+            drawn[:] = [fig.bbox.frozen(), [(t.get_text(), t.get_window_extent(event.renderer))
+                                            for t in figures.titles(fig)]]
+        drawn = []
         fig.canvas.mpl_connect("draw_event", placed)
         real(fig, path, dpi)
         FigureCanvasAgg(fig)  # closing left it a canvas that cannot draw
-        out.append(fig)
-        out.drawn.append(tuple(last))
-    monkeypatch.setattr(figures, "save", keep)
+        out[os.path.basename(path)[:-4]] = (fig, tuple(drawn))
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(figures, "save", keep)
+        ST.plot(_study_doc(), str(folder / "study.png"))
+        B.plot(_basin_doc(), str(folder / "basin.png"))
+        report.plot_convergence(_morphs(7), str(folder / "morphs.png"))
+        L.plot(_lqr_doc(), str(folder / "lqr.png"))
+        figures.draw(runs, str(folder))
     return out
 
 
@@ -310,27 +313,15 @@ def assert_titles_inside(bbox, titles):
             bbox.y0 <= box.y0 and box.y1 <= bbox.y1, (text, box, bbox)
 
 
-def test_every_producers_titles_fit(saved, tmp_path, runs):
+def test_every_producers_titles_fit(saved):
     """Every title inside its figure, in the PNG ``save`` wrote (its draw's own placing)."""
-    from morphval.studies import basin as B
-    from morphval.studies import lqr as L
-    from morphval.studies import study as ST
-
-    ST.plot(_study_doc(), str(tmp_path / "study.png"))
-    B.plot(_basin_doc(), str(tmp_path / "basin.png"))
-    report.plot_convergence(_morphs(7), str(tmp_path / "morphs.png"))
-    L.plot(_lqr_doc(), str(tmp_path / "lqr.png"))
-    figures.draw(runs, str(tmp_path))
-    assert len(saved) == len(saved.drawn) == 4 + len(figures.FIGURES)
-    for bbox, titles in saved.drawn:
+    assert set(saved) == {"study", "basin", "morphs", "lqr", *figures.FIGURES}
+    for _, (bbox, titles) in saved.values():
         assert_titles_inside(bbox, titles)
 
 
-def test_study_plot_shows_both_errors_and_its_legend_covers_no_point(saved, tmp_path):
-    from morphval.studies import study as ST
-
-    ST.plot(_study_doc(), str(tmp_path / "study.png"))
-    fig = saved[0]
+def test_study_plot_shows_both_errors_and_its_legend_covers_no_point(saved):
+    fig = saved["study"][0]
     lay_out(fig)
     renderer = fig.canvas.get_renderer()
     ax = data_axes(fig)[0]
@@ -358,23 +349,17 @@ def _morphs(n):
             for name in names for engine in ("analytic", "mujoco")]
 
 
-def test_convergence_figure_of_seven_morphs_is_a_grid(tmp_path):
-    """Seven panels in one row were 3234 x 484 px (aspect 6.7)."""
-    fig = report.convergence_figure(_morphs(7))
-    try:
-        width, height = fig.get_size_inches()
-        assert 0.5 <= width / height <= 2
-        assert len(data_axes(fig)) == 7
-        assert_labelled_and_legible(fig)
-    finally:
-        plt.close(fig)
+def test_convergence_figure_of_seven_morphs_is_a_grid(saved):
+    """Seven panels in one row were 3234 x 484 px (aspect 6.7); as the report saves it."""
+    fig = saved["morphs"][0]
+    width, height = fig.get_size_inches()
+    assert 0.5 <= width / height <= 2
+    assert len(data_axes(fig)) == 7
+    assert_labelled_and_legible(fig)
 
 
-def test_basin_axes_carry_units(saved, tmp_path):
-    from morphval.studies import basin as B
-
-    B.plot(_basin_doc(), str(tmp_path / "basin.png"))
-    axes = data_axes(saved[0])
+def test_basin_axes_carry_units(saved):
+    axes = data_axes(saved["basin"][0])
     l = SYSTEMS["cart_double_pole"].reference_length
     assert {ax.get_xlabel() for ax in axes if ax.get_xlabel()} == {f"rho [1]  (x / {l})"}
     assert {ax.get_ylabel() for ax in axes if ax.get_ylabel()} == {"theta1 [rad]"}
