@@ -66,11 +66,35 @@ def burn_label(frame: np.ndarray, lines, font) -> np.ndarray:
     image = Image.fromarray(np.ascontiguousarray(frame[:band]))  # draw on the top band only
     draw = ImageDraw.Draw(image)
     for i, s in enumerate(lines):
-        draw.text((4, 3 + i * step), s, fill=(255, 255, 255), font=font,
-                  stroke_width=1, stroke_fill=(0, 0, 0))
+        _text(draw, (4, 3 + i * step), s, font, (255, 255, 255), stroke=(0, 0, 0))
     out = frame.copy() if not frame.flags.writeable else frame
     out[:band] = np.asarray(image)
     return out
+
+
+def _text(draw, xy, text: str, font, fill, stroke=None) -> None:
+    """``draw.text(xy, text, fill, font, stroke_width=1, stroke_fill=stroke)`` (no stroke
+    where ``stroke`` is None) for one line at whole pixels, pixel for pixel: the outline's
+    mask, then the fill's, each drawn in its ink, as PIL draws them; the masks remembered
+    (``_mask``), for a label's headline is the same on every frame."""
+    from PIL import ImageFont
+
+    if not isinstance(font, ImageFont.FreeTypeFont):  # Pillow's bitmap font: no masks kept
+        draw.text(xy, text, fill=fill, font=font, stroke_width=0 if stroke is None else 1,
+                  stroke_fill=stroke)
+        return
+    passes = [] if stroke is None else [(draw._getink(stroke)[0], 1)]
+    for ink, width in passes + [(draw._getink(fill)[0], 0)]:
+        mask, (dx, dy) = _mask(text, font, draw.fontmode, width, ink)
+        draw.draw.draw_bitmap((xy[0] + dx, xy[1] + dy), mask, ink)
+
+
+@functools.lru_cache(maxsize=1024)
+def _mask(text: str, font, mode: str, stroke_width: int, ink: int):
+    """PIL's mask of ``text`` and its offset, as ``ImageDraw.text`` renders them at a
+    whole-pixel position (anchor 'la', no fraction)."""
+    return font.getmask2(text, mode, None, None, None, stroke_width, "la", ink, (0.0, 0.0),
+                         stroke_filled=True)
 
 
 #: the banner of a run that stopped: white on dark red
@@ -92,7 +116,7 @@ def burn_banner(frame: np.ndarray, lines, font) -> np.ndarray:
     image = Image.fromarray(np.ascontiguousarray(tile))
     draw = ImageDraw.Draw(image)
     for i, s in enumerate(lines):
-        draw.text((4, 3 + i * step), s, fill=(255, 255, 255), font=font)
+        _text(draw, (4, 3 + i * step), s, font, (255, 255, 255))
     out[-band:] = np.asarray(image)
     return out
 
