@@ -26,9 +26,9 @@ def check_output(path, fps, width, height) -> str:
 
 class VideoOut:
     """H.264 mp4 through imageio-ffmpeg's ffmpeg, written atomically: RGB frames piped to
-    it as raw video, the command the one mediapy's ``VideoWriter`` builds for these
-    settings, argument for argument (the same bytes, without importing mediapy, which
-    imports IPython and pyplot: ~2 CPU s a process)."""
+    it as raw video by the command mediapy's ``VideoWriter`` builds for these settings,
+    argument for argument (the same bytes, without importing mediapy, which imports
+    IPython and pyplot: ~2 CPU s in each process that renders)."""
 
     def __init__(self, path: str, fps: float, width: int, height: int):
         self.path, self.fps, self.width, self.height = path, fps, width, height
