@@ -94,13 +94,18 @@ def test_a_described_systems_analysis_from_the_cache_is_bitwise_the_derived_one(
 
 
 def test_the_key_is_the_same_in_every_process():
-    """Two processes with different string hashing write a described system's key alike."""
-    code = ("from morphval import cache, systems, mechanism; "
+    """Two processes with different string hashing (this one and a fresh one with a seed
+    of its own) write a described system's key alike."""
+    from morphval import systems
+
+    seed = "2" if os.environ.get("PYTHONHASHSEED") == "1" else "1"
+    code = ("from morphval import cache, systems, mechanism; print(hash('k')); "
             "print(cache.address('k', (systems.lookup('acrobot'), 'tip')))")
-    seen = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                           env={**os.environ, "PYTHONHASHSEED": seed}, check=True).stdout
-            for seed in ("1", "2")}
-    assert len(seen) == 1, seen
+    their_hash, theirs = subprocess.run([sys.executable, "-c", code], capture_output=True,
+                                        text=True, env={**os.environ, "PYTHONHASHSEED": seed},
+                                        check=True).stdout.split()
+    assert their_hash != str(hash("k"))  # the two processes hash strings differently
+    assert theirs == cache.address("k", (systems.lookup("acrobot"), "tip"))
 
 
 def test_a_change_of_the_packages_source_changes_the_address(tmp_path, monkeypatch, where):
@@ -163,13 +168,15 @@ def test_a_damaged_entry_is_recomputed_and_overwritten(where, damage):
     assert compute.runs == 2
 
 
-#: each process writes a 200 kB entry at one address 100 times, as fast as it can
+#: each process writes a 200 kB entry at one address 100 times, as fast as it can (a
+#: string: its fingerprint is one repr, where a list's is one per item and took the
+#: writers and the reader most of their time between the writes that race)
 WRITER = """
 import pathlib, sys
 from morphval import cache
 path = pathlib.Path(sys.argv[1])
 for i in range(100):
-    cache._write(path, [sys.argv[2]] * 20000)
+    cache._write(path, sys.argv[2] * 200000)
 """
 
 
@@ -181,10 +188,10 @@ def test_concurrent_writers_leave_a_whole_entry(where):
     while any(w.poll() is None for w in writers):
         value = cache._read(path)
         if value is not cache._MISSING:  # a reader sees a whole entry of one writer, or none
-            assert value in (["a"] * 20000, ["b"] * 20000)
+            assert value in ("a" * 200000, "b" * 200000)
             seen.add(value[0])
     assert [w.returncode for w in writers] == [0, 0]
-    assert cache._read(path) in (["a"] * 20000, ["b"] * 20000)
+    assert cache._read(path) in ("a" * 200000, "b" * 200000)
     assert not list(where.glob(".*.tmp"))  # no temporary file left behind
 
 
