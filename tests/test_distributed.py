@@ -10,7 +10,6 @@ import json
 import os
 import pathlib
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -21,31 +20,12 @@ pytest.importorskip("distributed")
 
 from distributed import LocalCluster  # noqa: E402
 
+from dask_jobs import runs as _runs, square_or_die as _square_or_die  # noqa: E402
 from morphval import distributed as MD  # noqa: E402
 from morphval.errors import InputError  # noqa: E402
 from morphval.studies import study as ST  # noqa: E402
 
 ROOT = pathlib.Path(__file__).parents[1]
-
-
-def _square_or_die(job):
-    """``x * x`` of ``job = (folder, name, x)``, each run logged to ``folder/name``; the
-    job named "killer" kills its own worker process the first time it runs (a marker
-    file in ``folder`` tells)."""
-    folder, name, x = job
-    with open(os.path.join(folder, name), "a") as f:
-        f.write(f"{os.getpid()}\n")
-    marker = os.path.join(folder, "killed")
-    if name == "killer" and not os.path.exists(marker):
-        open(marker, "w").close()
-        os.kill(os.getpid(), signal.SIGKILL)
-    time.sleep(0.2)  # a sweep, not a burst: the others run while the worker is lost
-    return x * x
-
-
-def _runs(folder, name):
-    with open(os.path.join(folder, name)) as f:
-        return len(f.read().split())
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +72,10 @@ def test_equal_jobs_run_each(cluster, tmp_path):
 
 
 @pytest.mark.parametrize("address", ["tcp://127.0.0.1:1", "nohost", "http://127.0.0.1:8786"])
-def test_a_bad_scheduler_is_bad_input_within_the_connect_timeout(address):
+def test_a_bad_scheduler_is_bad_input_within_the_connect_timeout(address, monkeypatch):
+    """(A timeout of 0.5 s, not the 3 s a user's network gets: a refused port is retried
+    until the timeout, which the test would otherwise wait out.)"""
+    monkeypatch.setattr(MD, "CONNECT_TIMEOUT", 0.5)
     start = time.perf_counter()
     with pytest.raises(InputError, match="^scheduler: no Dask scheduler answers"):
         MD.map_jobs(abs, [1], address, print)
@@ -113,24 +96,33 @@ def _python(code: str) -> str:
     return r.stdout
 
 
-def test_a_study_without_a_scheduler_imports_no_distributed(tmp_path):
+@pytest.fixture(scope="module")
+def fresh_studies(tmp_path_factory) -> list[str]:
+    """One fresh interpreter's lines: the modules of ``distributed`` loaded once a study
+    without a scheduler has run, then the error of a study with one where Dask cannot be
+    imported (blocked only after the first study: it loaded none, the first line tells,
+    so the second study meets Dask as a process without it would)."""
+    out = tmp_path_factory.mktemp("fresh")
+    return _python("import sys\n"
+                   "from morphval.studies import study as ST\n"
+                   f"ST.study('rotary_pendulum', values=[1.0, 3.0], out={str(out / 'plain')!r}, "
+                   "closed_loop=False, workers=1)\n"
+                   "print(sorted(m for m in sys.modules if m.split('.')[0] == 'distributed' "
+                   "or m.startswith('dask.distributed')))\n"
+                   "sys.modules['distributed'] = sys.modules['dask.distributed'] = None\n"
+                   f"try: ST.study('rotary_pendulum', values=[1.0, 3.0], out={str(out / 'dask')!r}, "
+                   "scheduler='local')\n"
+                   "except ValueError as exc: print(exc)").splitlines()
+
+
+def test_a_study_without_a_scheduler_imports_no_distributed(fresh_studies):
     """(``dask`` itself is imported, by pint's ``compat`` wherever dask is installed.)"""
-    out = _python("import sys; from morphval.studies import study as ST; "
-                  f"ST.study('rotary_pendulum', values=[1.0, 3.0], out={str(tmp_path)!r}, "
-                  "closed_loop=False, workers=1); "
-                  "print(sorted(m for m in sys.modules if m.split('.')[0] == 'distributed' "
-                  "or m.startswith('dask.distributed')))")
-    assert out.strip() == "[]"
+    assert fresh_studies[0] == "[]"
 
 
-def test_without_dask_a_scheduler_says_how_to_install_it(tmp_path):
-    out = _python("import sys\n"
-                  "sys.modules['distributed'] = sys.modules['dask.distributed'] = None\n"
-                  "from morphval.studies import study as ST\n"
-                  f"try: ST.study('rotary_pendulum', values=[1.0, 3.0], out={str(tmp_path)!r}, "
-                  "scheduler='local')\n"
-                  "except ValueError as exc: print(exc)")
-    assert out.strip().startswith("scheduler:") and "pip install -e '.[dask]'" in out
+def test_without_dask_a_scheduler_says_how_to_install_it(fresh_studies):
+    (message,) = fresh_studies[1:]
+    assert message.startswith("scheduler:") and "pip install -e '.[dask]'" in message
 
 
 @pytest.fixture
