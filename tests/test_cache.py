@@ -2,6 +2,7 @@
 recomputed, anything that changes the result changes the address, a damaged entry is
 recomputed, concurrent writers and a killed one leave a whole entry, and
 ``MORPHVAL_CACHE=off`` bypasses it."""
+import contextlib
 import os
 import pathlib
 import pickle
@@ -195,44 +196,73 @@ def test_concurrent_writers_leave_a_whole_entry(where):
     assert not list(where.glob(".*.tmp"))  # no temporary file left behind
 
 
-#: computes an entry slowly, noting each run in the file argv[1]
+#: computes an entry until the file argv[2] exists (60 s at most), noting each run in the
+#: file argv[1]
 SLOW = """
-import sys, time
+import os, sys, time
 from morphval import cache
 
 def compute():
     with open(sys.argv[1], "a") as f:
         f.write("run\\n")
-    time.sleep(float(sys.argv[2]))
+    deadline = time.monotonic() + 60
+    while not os.path.exists(sys.argv[2]) and time.monotonic() < deadline:
+        time.sleep(0.01)
     return "done"
 
 print(cache.stored("test.slow", "key", compute))
 """
 
 
+def _until(condition, seconds=60.0):
+    """Wait (polling) until ``condition()`` holds, ``seconds`` at most."""
+    deadline = time.monotonic() + seconds
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.01)
+
+
+def _holds_a_lock_file(pid: int) -> bool:
+    """Whether the process ``pid`` has an entry's lock file open (it waits in ``_locked``)."""
+    fds = f"/proc/{pid}/fd"
+    with contextlib.suppress(OSError):
+        return any(os.readlink(f"{fds}/{fd}").endswith(".pickle.lock") for fd in os.listdir(fds))
+    return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_a_second_process_waits_for_the_first_to_compute(where, tmp_path):
-    log = tmp_path / "runs"
+    """The second starts while the first computes, and the first finishes only once the
+    second waits on the entry's lock."""
+    log, go = tmp_path / "runs", tmp_path / "go"
     env = {**os.environ, cache.ENVIRONMENT: str(where)}
-    procs = [subprocess.Popen([sys.executable, "-c", SLOW, str(log), "2"], env=env,
-                              stdout=subprocess.PIPE, text=True) for _ in range(2)]
-    outs = [p.communicate(timeout=120)[0] for p in procs]
+
+    def start():
+        return subprocess.Popen([sys.executable, "-c", SLOW, str(log), str(go)], env=env,
+                                stdout=subprocess.PIPE, text=True)
+
+    first = start()
+    _until(lambda: log.exists() and log.read_text())
+    second = start()
+    _until(lambda: _holds_a_lock_file(second.pid))
+    assert _holds_a_lock_file(second.pid), "the second never reached the lock"
+    go.touch()
+    outs = [p.communicate(timeout=120)[0] for p in (first, second)]
     assert outs == ["done\n", "done\n"]
     assert log.read_text() == "run\n"  # computed once: the other read the entry
 
 
 def test_a_killed_writer_leaves_no_entry_and_no_lock(where, tmp_path):
     """kill -9 while computing: the lock goes with the process; the next caller computes."""
-    log = tmp_path / "runs"
+    log, go = tmp_path / "runs", tmp_path / "go"
     env = {**os.environ, cache.ENVIRONMENT: str(where)}
-    victim = subprocess.Popen([sys.executable, "-c", SLOW, str(log), "60"], env=env)
-    deadline = time.monotonic() + 60
-    while not (log.exists() and log.read_text()) and time.monotonic() < deadline:
-        time.sleep(0.05)
+    victim = subprocess.Popen([sys.executable, "-c", SLOW, str(log), str(go)], env=env)
+    _until(lambda: log.exists() and log.read_text())
     victim.send_signal(signal.SIGKILL)
     victim.wait()
     assert not entries(where)
+    go.touch()
     start = time.monotonic()
-    after = subprocess.run([sys.executable, "-c", SLOW, str(log), "0"], env=env,
+    after = subprocess.run([sys.executable, "-c", SLOW, str(log), str(go)], env=env,
                            capture_output=True, text=True, timeout=120)
     assert after.stdout == "done\n" and time.monotonic() - start < 60
     assert log.read_text() == "run\nrun\n"
