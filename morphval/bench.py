@@ -324,12 +324,14 @@ def _process(*args: str) -> None:
 
 def startup(states: int = STARTUP_STATES) -> dict:
     """``morphval crosscheck`` of ``startup_systems`` as a whole process against a process
-    that only imports numpy and MuJoCo; ``morphval --version`` against a bare Python."""
+    that only imports numpy and MuJoCo; ``morphval --version`` against a bare Python. The
+    cross-check runs first: one that fails is the bench's error before any other process
+    has run."""
     names = startup_systems()
-    t_floor, t_check, t_bare, t_version = _best(
-        lambda: _process("-c", "import numpy, mujoco"),
+    t_check, t_floor, t_bare, t_version = _best(
         lambda: _process("-m", "morphval.cli", "crosscheck", *names,
                          "--states", str(states), "--json"),
+        lambda: _process("-c", "import numpy, mujoco"),
         lambda: _process("-c", "pass"),
         lambda: _process("-m", "morphval.cli", "--version"))
     return {"systems": len(names), "states": states, "seconds": t_check,
