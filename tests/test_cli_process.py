@@ -7,6 +7,7 @@ terminal sends it, to the whole process group (ffmpeg and the study's workers ge
 too). A command's result with a user's file is the same in this process
 (``in_process``: ``cli.main``, the registry restored after the test).
 """
+import contextlib
 import json
 import os
 import pathlib
@@ -129,6 +130,16 @@ def test_ctrl_c_during_a_study_is_interrupted(tmp_path):
     assert 1 <= len(list(out.glob("points/*.json"))) < 24
 
 
+def encoding(folder) -> bool:
+    """Whether ffmpeg encodes into a partial video in ``folder``: it has written the
+    file's header (48 bytes), which it does once its encoder has the first frames."""
+    for path in folder.glob("cp.partial-*.mp4"):
+        with contextlib.suppress(FileNotFoundError):
+            if path.stat().st_size > 0:
+                return True
+    return False
+
+
 def test_ctrl_c_while_the_video_is_encoded_removes_the_partial_file(tmp_path):
     """Today's bug: ffmpeg, interrupted too, failed to close ("Invalid buffer size"), and
     that error, not the interrupt, reached the user as an internal error."""
@@ -141,11 +152,10 @@ def test_ctrl_c_while_the_video_is_encoded_removes_the_partial_file(tmp_path):
               stderr=subprocess.PIPE)
     assert p.stderr.readline() == b"ready\n"
     deadline = time.time() + 240
-    while not list(tmp_path.glob("cp.partial-*.mp4")) and time.time() < deadline:
-        time.sleep(0.05)
-    assert list(tmp_path.glob("cp.partial-*.mp4")), "the encoding never started"
-    time.sleep(1.0)  # frames are being written: 60 s of video is 1800 frames
-    os.killpg(p.pid, signal.SIGINT)
+    while not encoding(tmp_path) and time.time() < deadline:
+        time.sleep(0.01)
+    assert encoding(tmp_path), "the encoding never started"
+    os.killpg(p.pid, signal.SIGINT)  # frames are being written: 60 s of video is 1800
     err = p.communicate(timeout=120)[1].decode()
     assert p.returncode == 130 and err == "morphval: interrupted\n"
     assert list(tmp_path.iterdir()) == []
