@@ -10,7 +10,6 @@ import json
 import os
 import pathlib
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -21,31 +20,12 @@ pytest.importorskip("distributed")
 
 from distributed import LocalCluster  # noqa: E402
 
+from dask_jobs import runs as _runs, square_or_die as _square_or_die  # noqa: E402
 from morphval import distributed as MD  # noqa: E402
 from morphval.errors import InputError  # noqa: E402
 from morphval.studies import study as ST  # noqa: E402
 
 ROOT = pathlib.Path(__file__).parents[1]
-
-
-def _square_or_die(job):
-    """``x * x`` of ``job = (folder, name, x)``, each run logged to ``folder/name``; the
-    job named "killer" kills its own worker process the first time it runs (a marker
-    file in ``folder`` tells)."""
-    folder, name, x = job
-    with open(os.path.join(folder, name), "a") as f:
-        f.write(f"{os.getpid()}\n")
-    marker = os.path.join(folder, "killed")
-    if name == "killer" and not os.path.exists(marker):
-        open(marker, "w").close()
-        os.kill(os.getpid(), signal.SIGKILL)
-    time.sleep(0.2)  # a sweep, not a burst: the others run while the worker is lost
-    return x * x
-
-
-def _runs(folder, name):
-    with open(os.path.join(folder, name)) as f:
-        return len(f.read().split())
 
 
 @pytest.fixture(scope="module")
