@@ -157,6 +157,8 @@ def test_a_system_from_a_file_runs_on_a_cluster_bit_for_bit(cluster, user_file, 
     basin = dict(values=[200.0], grid=2, controller="lqr", horizon=5.0)
     plain = ST.study("boom_crane", out=str(tmp_path / "plain"), workers=1, **study)
     plain_basin = B.basin("boom_crane", **basin)
+    with Client(cluster) as client:  # the worker that replaced the killed one may still start
+        client.wait_for_workers(2, timeout=300)
     on_dask = ST.study("boom_crane", out=str(tmp_path / "dask"), scheduler=cluster, **study)
     dask_basin = B.basin("boom_crane", scheduler=cluster, **basin)
     with Client(cluster) as client:
