@@ -2,6 +2,7 @@
 recomputed, anything that changes the result changes the address, a damaged entry is
 recomputed, concurrent writers and a killed one leave a whole entry, and
 ``MORPHVAL_CACHE=off`` bypasses it."""
+import contextlib
 import os
 import pathlib
 import pickle
@@ -94,13 +95,18 @@ def test_a_described_systems_analysis_from_the_cache_is_bitwise_the_derived_one(
 
 
 def test_the_key_is_the_same_in_every_process():
-    """Two processes with different string hashing write a described system's key alike."""
-    code = ("from morphval import cache, systems, mechanism; "
+    """Two processes with different string hashing (this one and a fresh one with a seed
+    of its own) write a described system's key alike."""
+    from morphval import systems
+
+    seed = "2" if os.environ.get("PYTHONHASHSEED") == "1" else "1"
+    code = ("from morphval import cache, systems, mechanism; print(hash('k')); "
             "print(cache.address('k', (systems.lookup('acrobot'), 'tip')))")
-    seen = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                           env={**os.environ, "PYTHONHASHSEED": seed}, check=True).stdout
-            for seed in ("1", "2")}
-    assert len(seen) == 1, seen
+    their_hash, theirs = subprocess.run([sys.executable, "-c", code], capture_output=True,
+                                        text=True, env={**os.environ, "PYTHONHASHSEED": seed},
+                                        check=True).stdout.split()
+    assert their_hash != str(hash("k"))  # the two processes hash strings differently
+    assert theirs == cache.address("k", (systems.lookup("acrobot"), "tip"))
 
 
 def test_a_change_of_the_packages_source_changes_the_address(tmp_path, monkeypatch, where):
@@ -163,13 +169,15 @@ def test_a_damaged_entry_is_recomputed_and_overwritten(where, damage):
     assert compute.runs == 2
 
 
-#: each process writes a 200 kB entry at one address 100 times, as fast as it can
+#: each process writes a 200 kB entry at one address 100 times, as fast as it can (a
+#: string: its fingerprint is one repr, where a list's is one per item and took the
+#: writers and the reader most of their time between the writes that race)
 WRITER = """
 import pathlib, sys
 from morphval import cache
 path = pathlib.Path(sys.argv[1])
 for i in range(100):
-    cache._write(path, [sys.argv[2]] * 20000)
+    cache._write(path, sys.argv[2] * 200000)
 """
 
 
@@ -181,51 +189,80 @@ def test_concurrent_writers_leave_a_whole_entry(where):
     while any(w.poll() is None for w in writers):
         value = cache._read(path)
         if value is not cache._MISSING:  # a reader sees a whole entry of one writer, or none
-            assert value in (["a"] * 20000, ["b"] * 20000)
+            assert value in ("a" * 200000, "b" * 200000)
             seen.add(value[0])
     assert [w.returncode for w in writers] == [0, 0]
-    assert cache._read(path) in (["a"] * 20000, ["b"] * 20000)
+    assert cache._read(path) in ("a" * 200000, "b" * 200000)
     assert not list(where.glob(".*.tmp"))  # no temporary file left behind
 
 
-#: computes an entry slowly, noting each run in the file argv[1]
+#: computes an entry until the file argv[2] exists (60 s at most), noting each run in the
+#: file argv[1]
 SLOW = """
-import sys, time
+import os, sys, time
 from morphval import cache
 
 def compute():
     with open(sys.argv[1], "a") as f:
         f.write("run\\n")
-    time.sleep(float(sys.argv[2]))
+    deadline = time.monotonic() + 60
+    while not os.path.exists(sys.argv[2]) and time.monotonic() < deadline:
+        time.sleep(0.01)
     return "done"
 
 print(cache.stored("test.slow", "key", compute))
 """
 
 
+def _until(condition, seconds=60.0):
+    """Wait (polling) until ``condition()`` holds, ``seconds`` at most."""
+    deadline = time.monotonic() + seconds
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.01)
+
+
+def _holds_a_lock_file(pid: int) -> bool:
+    """Whether the process ``pid`` has an entry's lock file open (it waits in ``_locked``)."""
+    fds = f"/proc/{pid}/fd"
+    with contextlib.suppress(OSError):
+        return any(os.readlink(f"{fds}/{fd}").endswith(".pickle.lock") for fd in os.listdir(fds))
+    return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_a_second_process_waits_for_the_first_to_compute(where, tmp_path):
-    log = tmp_path / "runs"
+    """The second starts while the first computes, and the first finishes only once the
+    second waits on the entry's lock."""
+    log, go = tmp_path / "runs", tmp_path / "go"
     env = {**os.environ, cache.ENVIRONMENT: str(where)}
-    procs = [subprocess.Popen([sys.executable, "-c", SLOW, str(log), "2"], env=env,
-                              stdout=subprocess.PIPE, text=True) for _ in range(2)]
-    outs = [p.communicate(timeout=120)[0] for p in procs]
+
+    def start():
+        return subprocess.Popen([sys.executable, "-c", SLOW, str(log), str(go)], env=env,
+                                stdout=subprocess.PIPE, text=True)
+
+    first = start()
+    _until(lambda: log.exists() and log.read_text())
+    second = start()
+    _until(lambda: _holds_a_lock_file(second.pid))
+    assert _holds_a_lock_file(second.pid), "the second never reached the lock"
+    go.touch()
+    outs = [p.communicate(timeout=120)[0] for p in (first, second)]
     assert outs == ["done\n", "done\n"]
     assert log.read_text() == "run\n"  # computed once: the other read the entry
 
 
 def test_a_killed_writer_leaves_no_entry_and_no_lock(where, tmp_path):
     """kill -9 while computing: the lock goes with the process; the next caller computes."""
-    log = tmp_path / "runs"
+    log, go = tmp_path / "runs", tmp_path / "go"
     env = {**os.environ, cache.ENVIRONMENT: str(where)}
-    victim = subprocess.Popen([sys.executable, "-c", SLOW, str(log), "60"], env=env)
-    deadline = time.monotonic() + 60
-    while not (log.exists() and log.read_text()) and time.monotonic() < deadline:
-        time.sleep(0.05)
+    victim = subprocess.Popen([sys.executable, "-c", SLOW, str(log), str(go)], env=env)
+    _until(lambda: log.exists() and log.read_text())
     victim.send_signal(signal.SIGKILL)
     victim.wait()
     assert not entries(where)
+    go.touch()
     start = time.monotonic()
-    after = subprocess.run([sys.executable, "-c", SLOW, str(log), "0"], env=env,
+    after = subprocess.run([sys.executable, "-c", SLOW, str(log), str(go)], env=env,
                            capture_output=True, text=True, timeout=120)
     assert after.stdout == "done\n" and time.monotonic() - start < 60
     assert log.read_text() == "run\nrun\n"
