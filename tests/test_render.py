@@ -188,6 +188,30 @@ def test_label_burns_the_top_band_only():
     assert "= 1000 l" in L.growth_text(SYSTEMS["rotary_pendulum"]().grow(215.0))
 
 
+
+@pytest.mark.parametrize("height", [240, 360, 720])
+def test_label_text_is_pillows_own_pixel_for_pixel(height):
+    """``labels._text`` draws PIL's glyph masks itself (remembered across frames): on a
+    noisy background it must give exactly ``ImageDraw.text``'s pixels, outlined or not, the
+    second time (from the remembered masks) as the first; a Pillow whose internals moved
+    fails here, not in a video."""
+    from PIL import Image, ImageDraw
+
+    font = L.font(height)
+    rng = np.random.default_rng(height)
+    for text in ["rotary pendulum", "R = 215 m = 1000 l", "t = 1.25 s  q' = -3.1"]:
+        for stroke in [(0, 0, 0), None]:
+            background = rng.integers(0, 256, (40, 320, 3), dtype=np.uint8)
+            theirs, ours = Image.fromarray(background), Image.fromarray(background.copy())
+            ImageDraw.Draw(theirs).text((4, 3), text, fill=(255, 255, 255), font=font,
+                                        stroke_width=0 if stroke is None else 1,
+                                        stroke_fill=stroke)
+            for _ in range(2):
+                drawn = Image.fromarray(background.copy())
+                L._text(ImageDraw.Draw(drawn), (4, 3), text, font, (255, 255, 255), stroke)
+                assert np.array_equal(np.asarray(drawn), np.asarray(theirs)), (text, stroke)
+            assert not np.array_equal(np.asarray(theirs), background)  # something was drawn
+
 def test_bad_input_is_a_clear_value_error(tmp_path):
     traj = simulate(SYSTEMS["cart_pole"](), duration=0.1)
     pendubot = SYSTEMS["pendubot"]()
