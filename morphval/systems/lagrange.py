@@ -47,6 +47,7 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
+from .. import cache
 from ..errors import InputError
 
 
@@ -314,7 +315,7 @@ class Lagrangian:
         import sympy as sp
 
         if self.small:
-            return sp.simplify(sp.hessian(self.T, self.qd))
+            return sp.hessian(self.T, self.qd).applyfunc(simplified)
         n, M, done = len(self.q), self._quadratic, {}
         for i in range(n):
             for j in range(i, n):
@@ -380,6 +381,19 @@ class Lagrangian:
         return sp.Matrix([sum(sp.diff(dT[i], qj) * vj for qj, vj in zip(self.q, self.qd))
                           - sp.diff(self.T, self.q[i]) + sp.diff(self.V, self.q[i])
                           for i in range(len(self.q))])
+
+
+@functools.lru_cache(maxsize=None)
+def simplified(entry):
+    """sympy's ``simplify`` of one entry of a small T's Hessian, derived once for every
+    process (``morphval.cache``; and once in this one): the same entry comes back from
+    every Lagrangian of the same T (a system's check, its document, its dimensionless
+    form, a test's own), each seconds of ``simplify``. ``sp.simplify`` of the matrix is
+    this of each entry (``Matrix._eval_simplify``), and an equal entry is the same
+    expression (sympy's ``==`` is structural: 1.0 is not 1)."""
+    import sympy as sp
+
+    return cache.stored("lagrange.simplified", entry, lambda: sp.simplify(entry))
 
 
 # --------------------------------------------------------------------------
