@@ -23,7 +23,9 @@ stated kinematics, or a described one), a ``Mechanism``, or an MJCF file read by
 from __future__ import annotations
 
 import dataclasses
+import functools
 
+from .. import cache
 from ..errors import InputError
 from ..systems.lagrange import tidy
 from .description import Mechanism
@@ -109,7 +111,15 @@ def _equilibria(cls, mech, lag, params, units, fam, repeating, own: bool, usual:
 
 def document(source, *, grow: str | None = None, family: str | None = None,
              rules: dict | None = None, repeating=None) -> dict:
-    """The JSON document of ``morphval derive`` (module docstring)."""
+    """The JSON document of ``morphval derive`` (module docstring), derived once for every
+    process (``morphval.cache``, keyed by the source and the arguments): a thesis system's
+    limits are derived nowhere else, and its document is asked for by ``derive``, the
+    report's constants and the tests, seconds each."""
+    return cache.stored("summary.document", (source, grow, family, rules, repeating),
+                        functools.partial(_document, source, grow, family, rules, repeating))
+
+
+def _document(source, grow, family, rules, repeating) -> dict:
     from . import dimensions
 
     name, lag, params, units, own, cls, mech = _source(source)
