@@ -315,7 +315,7 @@ class Lagrangian:
         import sympy as sp
 
         if self.small:
-            return sp.hessian(self.T, self.qd).applyfunc(simplified)
+            return sp.sympify(sp.hessian(self.T, self.qd)).applyfunc(simplified)
         n, M, done = len(self.q), self._quadratic, {}
         for i in range(n):
             for j in range(i, n):
@@ -389,8 +389,8 @@ def simplified(entry):
     process (``morphval.cache``; and once in this one): the same entry comes back from
     every Lagrangian of the same T (a system's check, its document, its dimensionless
     form, a test's own), each seconds of ``simplify``. ``sp.simplify`` of the matrix is
-    this of each entry (``Matrix._eval_simplify``), and an equal entry is the same
-    expression (sympy's ``==`` is structural: 1.0 is not 1)."""
+    this of each entry of its ``sympify`` (an immutable matrix: ``Matrix._eval_simplify``),
+    and an equal entry is the same expression (sympy's ``==`` is structural: 1.0 is not 1)."""
     import sympy as sp
 
     return cache.stored("lagrange.simplified", entry, lambda: sp.simplify(entry))
