@@ -138,16 +138,81 @@ def constants_n(groups) -> Constants:
 
 # --------------------------------------------------------------------------
 # The pieces, each valid for the c_i (full) and the c_in (dimensionless).
+class Shaping:
+    """M_d (eqs 5.2.2, 5.2.13) at constants ``c`` and gains k, varphi, and the terms of
+    the law built on it, elementwise (floats or arrays of one shape). Every product of
+    the constants and gains alone is computed once here (the law runs at every step of
+    a rollout); each term then takes the same operations in the same order as the
+    expression its docstring writes, so it is that expression to the bit."""
+
+    def __init__(self, c: Constants, k: float, varphi: float):
+        self.c, self.k, self.varphi = c, k, varphi
+        self.d1, self.d23 = k * varphi, k * (c.c1 - c.c2)
+        self.d23_sq = self.d23 * self.d23
+        self.c1_c2, self.c1c2 = c.c1 - c.c2, c.c1 * c.c2
+        self.c1_sq, self.c2_sq, self.c3_sq = c.c1 ** 2, c.c2 ** 2, c.c3 ** 2
+        self.c2_varphi = c.c2 * varphi
+        self.lam2_cos = c.c3 * (2 * c.c1 - 2 * c.c2 - varphi)
+        self.base_c2 = (-2 * c.c1 + varphi) * c.c2
+        self.det_m_scale = c.c1 * c.c2 + c.c3 ** 2
+        self.base_scale = (c.c1 - c.c2) ** 2 + abs(varphi) * (c.c3 + c.c2)
+
+    def entries(self, c_q2):
+        """((d1, d2), (d3, d4)) of M_d at cos(q2) = ``c_q2``: d1 = k varphi,
+        d2 = d3 = k (c1 - c2), d4 = k (c3 cos q2 - c2)."""
+        return (self.d1, self.d23), (self.d23, self.k * (self.c.c3 * c_q2 - self.c.c2))
+
+    def delta_d(self, c_q2):
+        """det M_d = d1 d4 - d2 d3 at cos(q2) = ``c_q2``: zero where the law is singular."""
+        return self.d1 * self.entries(c_q2)[1][1] - self.d23_sq
+
+    def det_m(self, c_q2):
+        """cos^2(q2) c3^2 - c1 c2 = -det M (M of eq 5.1.13 in the c_i), guarded."""
+        return guard(c_q2 * c_q2 * self.c3_sq - self.c1c2, self.det_m_scale,
+                     "cos^2(q2) c3^2 - c1 c2")
+
+    def lambdas(self, c_q2):
+        """lambda1, lambda2, the first row of M_d M^-1 (eqs 5.2.9-5.2.10, 5.2.20-5.2.21):
+        lambda1 = k (cos(q2) c3 (c1 - c2) + c1 c2 - c2^2 - c2 varphi)/den and
+        lambda2 = -k (c3 (2 c1 - 2 c2 - varphi) cos(q2) + c1^2 - c2^2 - c2 varphi)/den,
+        den = ``det_m``."""
+        den, k = self.det_m(c_q2), self.k
+        lam1 = k * (c_q2 * self.c.c3 * self.c1_c2 + self.c1c2 - self.c2_sq - self.c2_varphi) / den
+        lam2 = -k * (self.lam2_cos * c_q2 + self.c1_sq - self.c2_sq - self.c2_varphi) / den
+        return lam1, lam2
+
+    def grad2_pMdp(self, c_q2, s_q2, p):
+        """d/dq2 (p^T M_d^-1 p) (eqs 5.2.11, 5.2.24) at cos, sin of q2:
+        c3 ((c1 - c2) p1 - varphi p2)^2 sin(q2) / (k base^2), base = -Delta_d/k^2 =
+        -cos(q2) c3 varphi + c2^2 + (varphi - 2 c1) c2 + c1^2."""
+        c = self.c
+        base = guard(-c_q2 * c.c3 * self.varphi + self.c2_sq + self.base_c2 + self.c1_sq,
+                     self.base_scale, "(c1 - c2)^2 - varphi (c3 cos q2 - c2)")
+        return c.c3 * (self.c1_c2 * p[0] - p[1] * self.varphi) ** 2 * s_q2 / (base * base * self.k)
+
+    def input(self, k_p, k_v, q_d1, q1, q2, p, s=1.0):
+        """u of eq 5.2.1 with p = M q'; in the c_in (g = 1), p_n and s = k2 it is
+        -tau_N of eq 5.2.25 (module docstring)."""
+        c, k = self.c, self.k
+        c_q2, s_q2, s_q12 = cos(q2), sin(q2), sin(q1 + q2)
+        d1, d23 = self.d1, self.d23
+        d4 = k * (c.c3 * c_q2 - c.c2)
+        d1d4 = d1 * d4
+        delta_d = guard(d1d4 - self.d23_sq, abs(d1d4) + self.d23_sq, DELTA_D)   # d2 d3 = d23^2
+        w = ((d4 * p[0] - d23 * p[1]) / delta_d, (-d23 * p[0] + d1 * p[1]) / delta_d)  # M_d^-1 p
+        lam1, lam2 = self.lambdas(c_q2)
+        a1, a2 = alphas(c, k, s_q2, lam1, lam2)
+        j2 = w[0] * a1 + w[1] * a2                          # p^T M_d^-1 alpha (M_d symmetric)
+        dVd1, dVd2 = _grad_Vd(c, k, k_p, q_d1, q1, q2, s_q12)
+        return (grad_V1(c, sin(q1), s_q12)
+                - (lam1 * dVd1 + lam2 * (dVd2 + s * 0.5 * self.grad2_pMdp(c_q2, s_q2, p)))
+                + s * j2 * w[1] - k_v * w[0])
+
+
 def mass_matrix_d(c: Constants, k: float, varphi: float, q2: float) -> np.ndarray:
     """M_d = [[d1, d2], [d3, d4]] (eqs 5.2.2, 5.2.13): d1 = k varphi,
     d2 = d3 = k (c1 - c2), d4 = k (c3 cos q2 - c2)."""
-    return np.array(_entries_d(c, k, varphi, cos(q2)))
-
-
-def _entries_d(c: Constants, k, varphi, c_q2):
-    """((d1, d2), (d3, d4)) of M_d at cos(q2) = ``c_q2``, elementwise."""
-    d23 = k * (c.c1 - c.c2)
-    return (k * varphi, d23), (d23, k * (c.c3 * c_q2 - c.c2))
+    return np.array(Shaping(c, k, varphi).entries(cos(q2)))
 
 
 def desired_mass_matrix(params, gains: IdaPbcGains, q2: float) -> np.ndarray:
@@ -167,23 +232,9 @@ def desired_mass_matrix_m(k1: float, gains_n: IdaPbcGainsN) -> np.ndarray:
                          gains_n.varphi_n, 0.0)
 
 
-def _det_m(c: Constants, c_q2: float) -> float:
-    """cos^2(q2) c3^2 - c1 c2 = -det M (M of eq 5.1.13 in the c_i), guarded."""
-    return guard(c_q2 * c_q2 * c.c3 ** 2 - c.c1 * c.c2, c.c1 * c.c2 + c.c3 ** 2,
-                 "cos^2(q2) c3^2 - c1 c2")
-
-
 def lambdas(c: Constants, k: float, varphi: float, q2: float) -> tuple[float, float]:
-    """lambda1, lambda2, the first row of M_d M^-1 (eqs 5.2.9-5.2.10, 5.2.20-5.2.21)."""
-    return _lambdas(c, k, varphi, cos(q2))
-
-
-def _lambdas(c: Constants, k, varphi, c_q2):
-    den = _det_m(c, c_q2)
-    lam1 = k * (c_q2 * c.c3 * (c.c1 - c.c2) + c.c1 * c.c2 - c.c2 ** 2 - c.c2 * varphi) / den
-    lam2 = -k * (c.c3 * (2 * c.c1 - 2 * c.c2 - varphi) * c_q2
-                 + c.c1 ** 2 - c.c2 ** 2 - c.c2 * varphi) / den
-    return lam1, lam2
+    """lambda1, lambda2, the first row of M_d M^-1 (``Shaping.lambdas``)."""
+    return Shaping(c, k, varphi).lambdas(cos(q2))
 
 
 def alphas(c: Constants, k: float, s_q2: float, lam1: float, lam2: float) -> tuple:
@@ -211,39 +262,13 @@ def _grad_Vd(c: Constants, k, k_p, q_d1, q1, q2, s_q12):
     return shaped + 2 * k_p * e, shaped + k_p * e
 
 
-def grad2_pMdp(c: Constants, k: float, varphi: float, c_q2: float, s_q2: float, p) -> float:
-    """d/dq2 (p^T M_d^-1 p) (eqs 5.2.11, 5.2.24) at cos, sin of q2; its base is
-    -Delta_d/k^2."""
-    base = guard(-c_q2 * c.c3 * varphi + c.c2 ** 2 + (-2 * c.c1 + varphi) * c.c2 + c.c1 ** 2,
-                 (c.c1 - c.c2) ** 2 + abs(varphi) * (c.c3 + c.c2),
-                 "(c1 - c2)^2 - varphi (c3 cos q2 - c2)")
-    return c.c3 * ((c.c1 - c.c2) * p[0] - p[1] * varphi) ** 2 * s_q2 / (base * base * k)
-
-
 #: the name of M_d's determinant, the law's denominator
 DELTA_D = "Delta_d = d1 d4 - d2 d3"
 
 
-def delta_d(c: Constants, k: float, varphi: float, q2: float) -> float:
-    """det M_d (eqs 5.2.2, 5.2.13): zero where the law is singular."""
-    (d1, d2), (d3, d4) = _entries_d(c, k, varphi, cos(q2))
-    return d1 * d4 - d2 * d3
-
-
 def shaped_input(c: Constants, k, varphi, k_p, k_v, q_d1, q1, q2, p, s=1.0) -> float:
-    """u of eq 5.2.1 with p = M q'; in the c_in (g = 1), p_n and s = k2 it is
-    -tau_N of eq 5.2.25 (module docstring)."""
-    c_q2, s_q2, s_q12 = cos(q2), sin(q2), sin(q1 + q2)
-    (d1, d2), (d3, d4) = _entries_d(c, k, varphi, c_q2)
-    delta_d = guard(d1 * d4 - d2 * d3, abs(d1 * d4) + abs(d2 * d3), DELTA_D)
-    w = ((d4 * p[0] - d2 * p[1]) / delta_d, (-d3 * p[0] + d1 * p[1]) / delta_d)   # M_d^-1 p
-    lam1, lam2 = _lambdas(c, k, varphi, c_q2)
-    a1, a2 = alphas(c, k, s_q2, lam1, lam2)
-    j2 = w[0] * a1 + w[1] * a2                          # p^T M_d^-1 alpha (M_d symmetric)
-    dVd1, dVd2 = _grad_Vd(c, k, k_p, q_d1, q1, q2, s_q12)
-    return (grad_V1(c, sin(q1), s_q12)
-            - (lam1 * dVd1 + lam2 * (dVd2 + s * 0.5 * grad2_pMdp(c, k, varphi, c_q2, s_q2, p)))
-            + s * j2 * w[1] - k_v * w[0])
+    """u of eq 5.2.1 (``Shaping.input``)."""
+    return Shaping(c, k, varphi).input(k_p, k_v, q_d1, q1, q2, p, s)
 
 
 # --------------------------------------------------------------------------
@@ -254,6 +279,7 @@ class IdaPbcFull(Controller):
 
     def __init__(self, params, gains: IdaPbcGains = IdaPbcGains()):
         self.params, self.gains, self.c = params, gains, constants(params)
+        self.shaping = Shaping(self.c, gains.k, gains.varphi)
 
     def momenta(self, q, qd) -> tuple:
         """p = M q' with M of eq 5.1.13 (in the c_i)."""
@@ -264,12 +290,11 @@ class IdaPbcFull(Controller):
 
     def inputs(self, t, q, qd):
         g = self.gains
-        return (shaped_input(self.c, g.k, g.varphi, g.k_p, g.k_v, g.q_d1, q[0], q[1],
-                             self.momenta(q, qd)),)
+        return (self.shaping.input(g.k_p, g.k_v, g.q_d1, q[0], q[1], self.momenta(q, qd)),)
 
     def denominators(self, q, qd) -> dict:
         """Where the law is singular: det M_d (``sim.monitors``)."""
-        return {DELTA_D: delta_d(self.c, self.gains.k, self.gains.varphi, q[1])}
+        return {DELTA_D: self.shaping.delta_d(cos(q[1]))}
 
 
 def ida_desired_potential(c, gains_n, q1, q2):
@@ -293,6 +318,7 @@ class IdaPbcDimensionless(Controller):
 
     def __init__(self, groups, gains_n: IdaPbcGainsN = IdaPbcGainsN()):
         self.groups, self.gains, self.c = groups, gains_n, constants_n(groups)
+        self.shaping = Shaping(self.c, gains_n.k, gains_n.varphi_n)
 
     def momenta(self, q, qd) -> tuple:
         """p_n = gamma p/(m2 L1 L2): eq 5.2.22 and eq 5.2.23 as corrected (Appendix E.3)."""
@@ -302,12 +328,12 @@ class IdaPbcDimensionless(Controller):
 
     def inputs(self, t, q, qd):
         g, k2 = self.gains, self.groups.k2
-        return (-shaped_input(self.c, g.k, g.varphi_n, g.k_pn, g.k_vn, g.q_d1,
-                              math.pi - k2 * q[0], q[1], self.momenta(q, qd), s=k2),)
+        return (-self.shaping.input(g.k_pn, g.k_vn, g.q_d1, math.pi - k2 * q[0], q[1],
+                                    self.momenta(q, qd), s=k2),)
 
     def denominators(self, q, qd) -> dict:
         """Where the law is singular: det M_dn (``sim.monitors``)."""
-        return {DELTA_D: delta_d(self.c, self.gains.k, self.gains.varphi_n, q[1])}
+        return {DELTA_D: self.shaping.delta_d(cos(q[1]))}
 
     def desired_mass(self, angle):
         """M_dn of eq 5.2.13 at q2 = ``angle``."""
