@@ -159,22 +159,25 @@ def test_elimination_solves_beyond_two_coordinates(rng):
 
 
 def test_a_system_compiles_each_setting_once_and_every_run_steps_its_own_copy(monkeypatch):
-    """``sim.plant.compiled``: the second run of one system object builds no MJCF, steps a
-    copy (a write to one run's model reaches no other) and gives the first run's samples
-    bit for bit; another timestep is another model."""
+    """``sim.plant.compiled``: the second run of one system, another object of its class
+    and parameters included, builds no MJCF, steps a copy (a write to one run's model
+    reaches no other) and gives the first run's samples bit for bit; another timestep is
+    another model."""
     import mujoco
 
     from morphval.sim import plant
 
-    system = S.get("cart_pole")
+    system = S.get("cart_pole", m_c=0.4401)      # parameters no other test compiles
     built = []
     mjcf = type(system).mjcf
     monkeypatch.setattr(type(system), "mjcf", lambda self, variant="joint": (
         built.append(variant), mjcf(self, variant))[1])
-    runs = [simulate(system, q0=[0.1, 0.2], duration=0.2) for _ in range(2)]
+    runs = [simulate(s, q0=[0.1, 0.2], duration=0.2)
+            for s in (system, system, S.get("cart_pole", m_c=0.4401))]
     assert built == ["joint"]
     for k in ("t", "q", "qd"):
         assert np.array_equal(getattr(runs[0], k), getattr(runs[1], k))
+        assert np.array_equal(getattr(runs[0], k), getattr(runs[2], k))
     a, b = plant.compiled(system), plant.compiled(system)    # the model's own integrator
     a.opt.timestep = 0.5
     assert b.opt.timestep == 1e-3 and plant.compiled(system).opt.timestep == 1e-3

@@ -16,8 +16,8 @@ from nothing but the generated geometry, masses and inertias.
 """
 from __future__ import annotations
 
+import collections
 import copy
-import weakref
 
 import mujoco
 import numpy as np
@@ -33,28 +33,34 @@ MUJOCO_TOLERANCE = 1e-9
 #: the state at which a compiled model's mass matrix is held to the analytic one: every
 #: coordinate 0.3 (rad or m), off the symmetric configurations where terms vanish
 PROBE_STATE = 0.3
-#: system object -> {(params, variant, timestep, integrator): its compiled model}
-_COMPILED: "weakref.WeakKeyDictionary[System, dict]" = weakref.WeakKeyDictionary()
+#: (class, params, variant, timestep, integrator) -> its compiled model, the most recently
+#: used ``MODELS_KEPT`` of them
+_COMPILED: "collections.OrderedDict[tuple, mujoco.MjModel]" = collections.OrderedDict()
+#: a compiled model is ~0.1 MB (the three-link); a study's sweep keeps its last values' only
+MODELS_KEPT = 64
 
 
 def compiled(system: System, variant: str = "joint", timestep: float | None = None,
              integrator: str | None = None) -> mujoco.MjModel:
     """A fresh copy of ``system``'s compiled MuJoCo model (``variant``; ``timestep`` and
     ``integrator`` set in its MJCF where given). Building the MJCF and compiling it costs
-    ~35 ms (the cart-pole), a copy ~0.3 ms: each system object compiles each setting
-    once, and every run steps its own copy (callers may write ``opt``), the very model a
-    fresh compile would give, bit for bit. Keyed on the object and its ``params`` (a
-    system is never edited in place, but its parameters may be replaced)."""
-    key = (system.params, variant, timestep, integrator)
-    models = _COMPILED.setdefault(system, {})
-    if key not in models:
+    ~35 ms (the cart-pole), a copy ~0.3 ms: each system compiles each setting once, and
+    every run steps its own copy (callers may write ``opt``), the very model a fresh
+    compile would give, bit for bit. Keyed on the system's class and ``params``, which
+    are all a system is (``System.__init__``; its MJCF is its class's method of them), so
+    every object of one system (``systems.get`` makes a new one per call) shares it."""
+    key = (type(system), system.params, variant, timestep, integrator)
+    if key not in _COMPILED:
         root = system.mjcf(variant)
         if timestep is not None:
             root.option.timestep = timestep
         if integrator is not None:
             root.option.integrator = integrator
-        models[key] = _without_idle_collision(mu.compile_model(root))
-    return copy.copy(models[key])
+        _COMPILED[key] = _without_idle_collision(mu.compile_model(root))
+        while len(_COMPILED) > MODELS_KEPT:
+            _COMPILED.popitem(last=False)
+    _COMPILED.move_to_end(key)
+    return copy.copy(_COMPILED[key])
 
 
 def _without_idle_collision(model: mujoco.MjModel) -> mujoco.MjModel:
