@@ -26,11 +26,25 @@ CRANE = str(ROOT / "examples" / "boom_crane.py")
 #: imports what the command needs: a Ctrl-C during those imports is an interrupt too)
 CODE = ("import sys; from morphval.cli import main; print('ready', file=sys.stderr, "
         "flush=True); sys.exit(main(sys.argv[1:]))")
+#: as CODE, and prints a line at MuJoCo's first step (a Ctrl-C sent then lands mid-run,
+#: however fast the run)
+STEPPING = """
+import sys, mujoco
+from morphval.cli import main
+step = mujoco.mj_step
+def first(*args):
+    mujoco.mj_step = step
+    print('stepping', file=sys.stderr, flush=True)
+    return step(*args)
+mujoco.mj_step = first
+print('ready', file=sys.stderr, flush=True)
+sys.exit(main(sys.argv[1:]))
+"""
 ENV = {**os.environ, "MUJOCO_GL": "egl"}
 
 
-def start(*args, **kwargs):
-    return subprocess.Popen([sys.executable, "-c", CODE, *args], cwd=ROOT, env=ENV,
+def start(*args, code=CODE, **kwargs):
+    return subprocess.Popen([sys.executable, "-c", code, *args], cwd=ROOT, env=ENV,
                             start_new_session=True, **kwargs)
 
 
@@ -74,10 +88,12 @@ def test_derive_into_a_closed_pipe_exits_quietly():
 
 
 # ---- Ctrl-C -------------------------------------------------------------------
-def interrupt(p, after: float) -> str:
-    """Wait for the ready line and ``after`` s more, send a Ctrl-C; stderr less the ready
-    line."""
+def interrupt(p, after: float, cue: bytes | None = None) -> str:
+    """Wait for the ready line (and then the line ``cue``, if given) and ``after`` s more,
+    send a Ctrl-C; stderr less those lines."""
     assert p.stderr.readline() == b"ready\n"
+    if cue is not None:
+        assert p.stderr.readline() == cue
     time.sleep(after)
     os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=120)
@@ -87,8 +103,10 @@ def interrupt(p, after: float) -> str:
 def test_ctrl_c_during_a_simulation_is_interrupted(tmp_path):
     out = tmp_path / "run.csv"
     p = start("simulate", "cart_pole", "--controller", "lqr", "--ic", "theta=0.3",
-              "--duration", "600", "--out", str(out), stderr=subprocess.PIPE)
-    err = interrupt(p, 3.0)  # 600 s of simulated time take ~30 s or more
+              "--duration", "600", "--out", str(out), code=STEPPING, stderr=subprocess.PIPE)
+    # sent at the first of 600,000 steps (on a fast core the run takes ~3 s, and a fixed
+    # 3 s wait let one finish before the Ctrl-C)
+    err = interrupt(p, 0.0, cue=b"stepping\n")
     assert p.returncode == 130 and err == "morphval: interrupted\n"
     assert list(tmp_path.iterdir()) == []
 
