@@ -1000,22 +1000,67 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Parse (the standard library only: ``--help``, ``--version`` and a usage error load
-    none of the package), then run the command, which imports what it needs."""
-    try:
-        return run(build_parser().parse_args(argv))
-    except SystemExit as exc:  # argparse: --help, --version, and its usage errors (bad input)
-        return EXIT_BAD_INPUT if exc.code else EXIT_OK
-    except BadInput as exc:
-        return bad_input(exc)
-    except KeyboardInterrupt:
-        print("morphval: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except BrokenPipeError as exc:
-        return closed_pipe(exc)
-    except Exception as exc:  # noqa: BLE001 - the boundary: bad input, else a bug, said as one
-        from .errors import InputError
+    none of the package), then run the command, which imports what it needs. A Ctrl-C
+    is an interrupt wherever it lands (``ctrl_c_seen``)."""
+    with ctrl_c_seen() as seen:
+        try:
+            code = run(build_parser().parse_args(argv))
+        except SystemExit as exc:  # argparse: --help, --version, its usage errors (bad input)
+            return EXIT_BAD_INPUT if exc.code else EXIT_OK
+        except BadInput as exc:
+            return bad_input(exc)
+        except KeyboardInterrupt:
+            return interrupted()
+        except BrokenPipeError as exc:
+            return closed_pipe(exc)
+        except Exception as exc:  # noqa: BLE001 - the boundary: bad input, else a bug, said as one
+            from .errors import InputError
 
-        return bad_input(exc) if isinstance(exc, InputError) else internal_error(exc)
+            if seen or caused_by_ctrl_c(exc):
+                return interrupted()
+            return bad_input(exc) if isinstance(exc, InputError) else internal_error(exc)
+        return interrupted() if seen else code
+
+
+def interrupted() -> int:
+    print("morphval: interrupted", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+@contextlib.contextmanager
+def ctrl_c_seen():
+    """A list that is non-empty once SIGINT has arrived while the block ran (in the main
+    thread; Python's own handler otherwise). A Ctrl-C raises ``KeyboardInterrupt`` as
+    usual, but one that lands in a C extension's import comes out as ``ImportError:
+    initialization failed`` (pybind11, MuJoCo's bindings), or in a ctypes call as an
+    ``ArgumentError``, and a library that tries an optional import goes on without it:
+    the run then ends as if no key had been pressed. The list says it was."""
+    import threading
+
+    seen = []
+    if threading.current_thread() is not threading.main_thread():
+        yield seen
+        return
+
+    def note(signum, frame):
+        seen.append(signum)
+        signal.default_int_handler(signum, frame)
+    previous = signal.signal(signal.SIGINT, note)
+    try:
+        yield seen
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def caused_by_ctrl_c(exc: BaseException) -> bool:
+    """Whether ``exc`` was raised by a ``KeyboardInterrupt`` (its causes and contexts)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def run(args) -> int:

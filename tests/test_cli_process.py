@@ -130,6 +130,35 @@ def test_ctrl_c_while_a_trajectory_is_written_leaves_no_partial_file(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("library", ["wraps", "swallows"])
+def test_ctrl_c_that_a_library_wraps_or_swallows_is_still_an_interrupt(monkeypatch, capsys,
+                                                                        library):
+    """A Ctrl-C landing in a C extension's import came out of ``simulate`` as "internal
+    error: ImportError: initialization failed" (exit 1), and one in an import that a
+    library tries and lets fail ran the command to its end (exit 0): seen in the merged
+    suite when the Ctrl-C test's fixed wait ended during MuJoCo's import on a loaded host.
+    Here a command is hit by SIGINT that a library wraps in an ImportError, or wraps and
+    swallows; either way the command is interrupted, exit 130."""
+    import morphval.cli as cli
+
+    def wrapped(args):
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+        return 0
+
+    def swallowed(args):
+        with contextlib.suppress(ImportError):
+            wrapped(args)
+        return 0
+    monkeypatch.setattr(cli, "cmd_errata", wrapped if library == "wraps" else swallowed)
+    handler = signal.getsignal(signal.SIGINT)
+    assert main(["errata"]) == 130
+    assert capsys.readouterr().err == "morphval: interrupted\n"
+    assert signal.getsignal(signal.SIGINT) is handler  # main put the handler back
+
+
 def test_ctrl_c_during_a_study_is_interrupted(tmp_path):
     """Sent once the first of 24 points is saved (~1 s each on two workers): exit 130, one
     line, no worker's traceback, no study document, the finished points kept."""
