@@ -30,7 +30,7 @@ e_r = r_ds/R
 e_t = -k.cross(e_r)
 v_d = (thd*k).cross(r_do)
 v_c = Matrix([xcd_p, ycd_p, 0])
-thBAd_der = sp.simplify(-((v_c - v_d).dot(e_t))/R0)      # 3.2.13
+thBAd_der = -((v_c - v_d).dot(e_t))/R0      # 3.2.13
 thBAd = -phd*(R+R0)/R0 + thd                        # 3.2.14
 thBAdd = -phdd*(R+R0)/R0 + thdd                     # 3.2.15
 thBA = -ph*(R+R0)/R0 + th                           # 3.2.16
@@ -39,7 +39,7 @@ chk('3.2.15', thBAdd - D(thBAd))
 chk('3.2.16', D(thBA) - thBAd)
 # rolling-without-slip sanity: contact-point velocity of the ball equals that of the arc
 v_ball_contact = v_c + (thBAd*k).cross(-R0*e_r)
-chk('rolling check: 3.2.14 gives zero slip', (v_ball_contact - v_d).applyfunc(sp.simplify))
+chk('rolling check: 3.2.14 gives zero slip', v_ball_contact - v_d)
 
 chk('3.2.1/3.2.2 (ball centre = r_s/o + (R+R_o) e_r)', Matrix([xc, yc, 0]) - (r_so + (R+R0)*e_r))
 Fv = Ff_*e_t + N_*e_r + Matrix([0, -m*g, 0]) - m*Matrix([xcdd_p, ycdd_p, 0])
@@ -55,7 +55,7 @@ ball_fixed = R0*Ff - JB*thBAdd               # with   +R_o F_f = J_B thBAdd  (mo
 Fvec = Ff_*Matrix([cos(ph-th), -sin(ph-th), 0])   # direction used in 3.2.7-3.2.8
 Nvec = N_*Matrix([sin(ph-th), cos(ph-th), 0])
 mom = ((-R0*e_r).cross(Fvec + Nvec))[2]
-chk('3.2.9 (moment of contact forces about ball centre = -R_o F_f ?)', sp.simplify(mom - (-R0*Ff_)),
+chk('3.2.9 (moment of contact forces about ball centre = -R_o F_f ?)', mom - (-R0*Ff_),
     note='moment actually = +R_o F_f', erratum='3.2.9')
 p17 = ((-m*R0**2 - R*R0*m - JB + (R-H)*R0*m*cos(ph))*thdd + (R*R0*m + R0**2*m + JB*(R/R0 + 1))*phdd
        - (R0*m*(R-H)*sin(ph))*thd**2 - g*sin(ph-th)*R0*m)
@@ -68,7 +68,7 @@ chk('3.2.18 (= 3.2.17*(R+R_o)/R_o)', p18 - p17*(R+R0)/R0)
 lhs19 = -(R-H)*N_*sin(ph) + Ff_*(R - (R-H)*cos(ph)) + g*ma*la*sin(th) + tau    # = Jarc thdd  (3.2.19)
 # check the moment of the ball's contact forces on the arc about o
 mom_arc = (r_do.cross(-(Fvec + Nvec)))[2]
-chk('3.2.19 (moment of -N e_r - F_f e_t at contact about o)', sp.simplify(mom_arc - (lhs19 - g*ma*la*sin(th) - tau)))
+chk('3.2.19 (moment of -N e_r - F_f e_t at contact about o)', mom_arc - (lhs19 - g*ma*la*sin(th) - tau))
 p20 = ((-2*(R+R0)*(R-H)*m*cos(ph) + Ja + (2*R**2 - 2*H*R + 2*R*R0 + R0**2 + H**2)*m + JB)*thdd
        - (R+R0)*(m*R0 + R*m + JB/R0 - (R-H)*m*cos(ph))*phdd
        + (2*(R+R0)*m*(R-H)*sin(ph))*phd*thd - (R+R0)*m*(R-H)*sin(ph)*phd**2
