@@ -48,7 +48,15 @@ chk('3.2.8 (Newton Y)', (-m*g - Ff_*sin(ph-th) + N_*cos(ph-th) - m*ycdd_p) - Fv[
 # ---- Newton-Euler 3.2.7-3.2.9, 3.2.17-3.2.20
 sol = sp.solve([Ff_*cos(ph-th) + N_*sin(ph-th) - m*xcdd_p,             # 3.2.7
                 -m*g - Ff_*sin(ph-th) + N_*cos(ph-th) - m*ycdd_p], [Ff_, N_])  # 3.2.8
-Ff, N = sp.simplify(sol[Ff_]), sp.simplify(sol[N_])
+psi = symbols('psi')   # e_r's angle phi - theta
+def in_contact_angle(e):
+    """e (a solution of 3.2.7-3.2.8) with its determinant sin(psi)**2 + cos(psi)**2 = 1, theta
+    = phi - psi, the sines and cosines expanded and cos(psi)**2 = 1 - sin(psi)**2: an exact
+    rewriting, which gives the solution's short form (sympy's simplify's, in a fortieth of its time)."""
+    e = e.xreplace({sin(ph-th)**2 + cos(ph-th)**2: 1}).subs(th, ph - psi)
+    e = sp.expand(sp.expand(sp.expand_trig(e)).subs(cos(psi)**2, 1 - sin(psi)**2))
+    return sp.factor_terms(e.subs(psi, ph - th))
+Ff, N = in_contact_angle(sol[Ff_]), in_contact_angle(sol[N_])
 ball_printed = -R0*Ff - JB*thBAdd            # 3.2.9 as printed:  -R_o F_f = J_B thBAdd
 ball_fixed = R0*Ff - JB*thBAdd               # with   +R_o F_f = J_B thBAdd  (moment of F_f e_t applied at -R_o e_r)
 # direct moment of the friction force about the ball centre (z-component)
