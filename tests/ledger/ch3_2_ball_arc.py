@@ -208,11 +208,16 @@ chk('3.3.4 row 1 + (k7+1)phi^2/2 sin(theta)', G34[0] + (k7+1)*ph**2/2*sin(th) - 
 
 # ---- limit R -> oo with rho = (k7+1) phi fixed: 3.3.6-3.3.9
 rho, rhop, rhopp = symbols("rho rho' rho''")
-K = symbols('K', positive=True)  # K = k7
 lim_sub = {ph: rho/(k7+1), php: rhop/(k7+1), phpp: rhopp/(k7+1)}
+u = symbols('u', positive=True)   # 1/(k7+1), -> 0 as k7 -> oo
 def lim(e):
-    e = sp.expand(sp.sympify(e).subs(lim_sub))
-    return sp.simplify(sp.limit(e, k7, sp.oo))
+    """The limit k7 -> oo of e with rho fixed: in u = 1/(k7+1) -> 0+, e's Laurent series'
+    u**0 term (exact; sympy's limit took ten times as long); a pole left is no limit."""
+    e = sp.expand(sp.sympify(e).subs(lim_sub).subs(k7, 1/u - 1))
+    s = sp.series(e, u, 0, 1).removeO()
+    if s.has(u):
+        raise ValueError(f"no finite limit as k7 -> oo: {s}")
+    return s
 # limit of the approximated equations (what 3.3 does)
 E_app = (M45*qpp_v + C47*qp_v + G48 - t49).applyfunc(approx)
 E_lim_app = E_app.applyfunc(lim)
