@@ -97,7 +97,7 @@ p27 = 1/(2*R0**2)*(2*m*thd*R0**2*(phd-thd)*(R+R0)*(R-H)*cos(ph) + Ja*R0**2*thd**
                    + (-2*R*H + 2*R**2 + H**2)*m*thd**2*R0**2 - 2*phd*(JB + m*R**2)*thd*R0**2
                    + 2*R*phd*JB*(phd-thd)*R0)
 chk('3.2.27', p27 - T)
-E = lagrange(T, V, q, qd, qdd)     # E[0] = tau_BA, E[1] = 0
+E = lagrange(T, V, q, qd, qdd, short=True)   # E[0] = tau_BA, E[1] = 0 (3.2.41's residuals print M)
 p29 = (-(R+R0)*(m*R0 + R*m + JB/R0 - (R-H)*m*cos(ph))*thdd + (R+R0)**2*(m + JB/R0**2)*phdd
        - (R+R0)*m*(R-H)*sin(ph)*thd**2 - (R+R0)*g*sin(ph-th)*m)
 p30 = p20   # printed 3.2.30 is character-for-character the same expression as 3.2.20

@@ -97,7 +97,7 @@ chk('5.1.32 (full 5.1.29-32)', M29*qpp + C30*qp + G31 - t32 - Ed)
 # morphing 5.1.33-5.1.40
 M33 = Matrix([[2*k2*cos(q2) + 1 + k2 + k9**2*k1 + k8, -(cos(q2) + k2)], [-(cos(q2) + k2), 1]])
 chk('5.1.33 (as printed, vs 5.1.29)', M33 - M29, erratum='5.1.33')
-lim = lambda e: sp.limit(sp.limit(sp.limit(e, k2, 0), k8, 0), k9, 1)
+lim = lambda e: limit(e, {k2: 0, k8: 0, k9: 1})
 M34 = Matrix([[1 + k1, -cos(q2)], [-cos(q2), 1]])
 chk('5.1.34', M34 - M29.applyfunc(lim))
 th, thp, thpp = symbols("theta theta' theta''")

@@ -21,12 +21,17 @@ def ddt(expr, qs, qds, qdds):
     return out
 
 
-def lagrange(T, V, qs, qds, qdds):
+def lagrange(T, V, qs, qds, qdds, short=False):
     """The list of d/dt dL/dqd - dL/dq (generalized forces on the right): M qdd + C qd + G,
     Lagrange's equation as the package forms it (morphval.systems.lagrange.Lagrangian:
-    M read off T, C q' by the Christoffel symbols of M, G = dV/dq)."""
+    M read off T, C q' by the Christoffel symbols of M, G = dV/dq), expanded.
+
+    M is the Hessian of T as it comes (every relation is proved exactly, whatever its form);
+    with ``short``, sympy's simplify of it (the package's ``mass_matrix``, most of the time
+    taken here), for a script that prints residuals of relations on M in its short form."""
     lag = Lagrangian(list(qs), list(qds), T, V, None)
-    return list((lag.mass_matrix * Matrix(qdds) + lag.bias).applyfunc(sp.expand))
+    M = lag.mass_matrix if short else lag.unsimplified_mass_matrix
+    return list((M * Matrix(qdds) + lag.bias).applyfunc(sp.expand))
 
 
 def split_MCG(E, qds, qdds):
@@ -129,6 +134,30 @@ def _parts(x, basis):
             if sp.cancel(x - b + a) == 0:
                 return 'minus', b, a
     return None
+
+
+def limit(e, point):
+    """The limit of e as the symbols of ``point`` (symbol -> number) go, one after the other, to
+    their values (sympy's limits nested in that order): their values where e is continuous
+    there (``_continuous``: the limits are then the value whatever the order), else sympy's."""
+    e = sp.sympify(e)
+    if _continuous(e, tuple(point)):
+        return e.subs(point)
+    for x, value in point.items():
+        e = sp.limit(e, x, value)
+    return e
+
+
+def _continuous(e, xs):
+    """Whether e is made of the symbols xs by sums, products, powers of natural exponents,
+    sines and cosines, with what is free of xs (so continuous in xs wherever that is defined)."""
+    if not e.has(*xs) or e in xs:
+        return True
+    if e.is_Add or e.is_Mul:
+        return all(_continuous(a, xs) for a in e.args)
+    if e.is_Pow:
+        return e.exp.is_Integer and e.exp > 0 and _continuous(e.base, xs)
+    return isinstance(e, (sp.sin, sp.cos)) and _continuous(e.args[0], xs)
 
 
 def chk(name, expr, note="", erratum=None):
