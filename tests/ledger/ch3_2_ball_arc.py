@@ -50,9 +50,10 @@ sol = sp.solve([Ff_*cos(ph-th) + N_*sin(ph-th) - m*xcdd_p,             # 3.2.7
                 -m*g - Ff_*sin(ph-th) + N_*cos(ph-th) - m*ycdd_p], [Ff_, N_])  # 3.2.8
 psi = symbols('psi')   # e_r's angle phi - theta
 def in_contact_angle(e):
-    """e (a solution of 3.2.7-3.2.8) with its determinant sin(psi)**2 + cos(psi)**2 = 1, theta
-    = phi - psi, the sines and cosines expanded and cos(psi)**2 = 1 - sin(psi)**2: an exact
-    rewriting, which gives the solution's short form (sympy's simplify's, in a fortieth of its time)."""
+    """e rewritten exactly through the contact angle psi: sin(psi)**2 + cos(psi)**2 = 1 (the
+    determinant of 3.2.7-3.2.8), theta = phi - psi, the sines and cosines expanded, cos(psi)**2
+    = 1 - sin(psi)**2, psi = phi - theta. It gives the contact forces' short form (sympy's
+    simplify's, in a fortieth of its time) and Lagrange's M's (the terms 3.2.41 prints)."""
     e = e.xreplace({sin(ph-th)**2 + cos(ph-th)**2: 1}).subs(th, ph - psi)
     e = sp.expand(sp.expand(sp.expand_trig(e)).subs(cos(psi)**2, 1 - sin(psi)**2))
     return sp.factor_terms(e.subs(psi, ph - th))
@@ -97,7 +98,7 @@ p27 = 1/(2*R0**2)*(2*m*thd*R0**2*(phd-thd)*(R+R0)*(R-H)*cos(ph) + Ja*R0**2*thd**
                    + (-2*R*H + 2*R**2 + H**2)*m*thd**2*R0**2 - 2*phd*(JB + m*R**2)*thd*R0**2
                    + 2*R*phd*JB*(phd-thd)*R0)
 chk('3.2.27', p27 - T)
-E = lagrange(T, V, q, qd, qdd, short=True)   # E[0] = tau_BA, E[1] = 0 (3.2.41's residuals print M)
+E = lagrange(T, V, q, qd, qdd, tidy=in_contact_angle)   # E[0] = tau_BA, E[1] = 0 (3.2.41 prints M)
 p29 = (-(R+R0)*(m*R0 + R*m + JB/R0 - (R-H)*m*cos(ph))*thdd + (R+R0)**2*(m + JB/R0**2)*phdd
        - (R+R0)*m*(R-H)*sin(ph)*thd**2 - (R+R0)*g*sin(ph-th)*m)
 p30 = p20   # printed 3.2.30 is character-for-character the same expression as 3.2.20

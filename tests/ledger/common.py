@@ -21,16 +21,19 @@ def ddt(expr, qs, qds, qdds):
     return out
 
 
-def lagrange(T, V, qs, qds, qdds, short=False):
+def lagrange(T, V, qs, qds, qdds, tidy=None):
     """The list of d/dt dL/dqd - dL/dq (generalized forces on the right): M qdd + C qd + G,
     Lagrange's equation as the package forms it (morphval.systems.lagrange.Lagrangian:
     M read off T, C q' by the Christoffel symbols of M, G = dV/dq), expanded.
 
-    M is the Hessian of T as it comes (every relation is proved exactly, whatever its form);
-    with ``short``, sympy's simplify of it (the package's ``mass_matrix``, most of the time
-    taken here), for a script that prints residuals of relations on M in its short form."""
+    M is the Hessian of T as it comes (every relation is proved exactly, whatever its form;
+    sympy's simplify of it, the package's ``mass_matrix``, took most of a script's time), each
+    entry rewritten exactly by ``tidy`` where given (for a script that prints residuals of
+    relations on M)."""
     lag = Lagrangian(list(qs), list(qds), T, V, None)
-    M = lag.mass_matrix if short else lag.unsimplified_mass_matrix
+    M = lag.unsimplified_mass_matrix
+    if tidy is not None:
+        M = M.applyfunc(tidy)
     return list((M * Matrix(qdds) + lag.bias).applyfunc(sp.expand))
 
 
