@@ -46,8 +46,9 @@ Fv = Ff_*e_t + N_*e_r + Matrix([0, -m*g, 0]) - m*Matrix([xcdd_p, ycdd_p, 0])
 chk('3.2.7 (Newton X with F_f along e_t, N along e_r)', (Ff_*cos(ph-th) + N_*sin(ph-th) - m*xcdd_p) - Fv[0])
 chk('3.2.8 (Newton Y)', (-m*g - Ff_*sin(ph-th) + N_*cos(ph-th) - m*ycdd_p) - Fv[1])
 # ---- Newton-Euler 3.2.7-3.2.9, 3.2.17-3.2.20
-sol = sp.solve([Ff_*cos(ph-th) + N_*sin(ph-th) - m*xcdd_p,             # 3.2.7
-                -m*g - Ff_*sin(ph-th) + N_*cos(ph-th) - m*ycdd_p], [Ff_, N_])  # 3.2.8
+A, b = sp.linear_eq_to_matrix([Ff_*cos(ph-th) + N_*sin(ph-th) - m*xcdd_p,             # 3.2.7
+                               -m*g - Ff_*sin(ph-th) + N_*cos(ph-th) - m*ycdd_p], [Ff_, N_])  # 3.2.8
+sol = A.adjugate()*b/A.det()   # Cramer's rule: [F_f, N]
 psi = symbols('psi')   # e_r's angle phi - theta
 def in_contact_angle(e):
     """e rewritten exactly through the contact angle psi: sin(psi)**2 + cos(psi)**2 = 1 (the
@@ -57,7 +58,7 @@ def in_contact_angle(e):
     e = e.xreplace({sin(ph-th)**2 + cos(ph-th)**2: 1}).subs(th, ph - psi)
     e = sp.expand(sp.expand(sp.expand_trig(e)).subs(cos(psi)**2, 1 - sin(psi)**2))
     return sp.factor_terms(e.subs(psi, ph - th))
-Ff, N = in_contact_angle(sol[Ff_]), in_contact_angle(sol[N_])
+Ff, N = sol.applyfunc(in_contact_angle)
 ball_printed = -R0*Ff - JB*thBAdd            # 3.2.9 as printed:  -R_o F_f = J_B thBAdd
 ball_fixed = R0*Ff - JB*thBAdd               # with   +R_o F_f = J_B thBAdd  (moment of F_f e_t applied at -R_o e_r)
 # direct moment of the friction force about the ball centre (z-component)
