@@ -303,8 +303,7 @@ def check_morph(system: System, family: str) -> dict[str, bool]:
     parts, q, qd = _in_target_coordinates(system, family)
     k = system.group_symbols("dimensionless")
     sub = growth_substitution(system, family)
-    mass_ratio = {s: sp.limit(v.subs(sub), EPSILON, 0)
-                  for s, v in system.morphed_values(k, family).items()}
+    mass_ratio = {s: limit(v.subs(sub)) for s, v in system.morphed_values(k, family).items()}
     m = system.equations("morphed", symbolic=True)
     morphed = {"M": m.mass_matrix(q), "Cqd": m.bias(q, qd) - m.gravity(q),
                "G": m.gravity(q), "B": m.input_matrix()}
@@ -314,22 +313,67 @@ def check_morph(system: System, family: str) -> dict[str, bool]:
               "G": t.gravity(q), "B": t.input_matrix()}
     result = {}
     for n, v in parts.items():
-        lim = v.applyfunc(lambda a: sp.limit(a, EPSILON, 0))
+        lim = v.applyfunc(limit)
         result[f"lim {n} = morphed"] = is_zero(lim - morphed[n])
         result[f"morphed {n} = target"] = is_zero(
             morphed[n] - target[n].subs(mass_ratio, simultaneous=True))
     return result
 
 
+def laurent_coefficients(expr) -> dict | None:
+    """{k: c_k} with ``expr`` = sum_k c_k epsilon^k where ``expr`` is a Laurent polynomial in
+    epsilon (expanded, every term c epsilon^k with c free of epsilon and k an integer: the
+    growth families' groups are such, a sine of an angle that grows is not); else None."""
+    out: dict = {}
+    for term in sp.Add.make_args(sp.expand(expr)):
+        c, k = term.as_coeff_exponent(EPSILON)
+        if c.has(EPSILON) or not k.is_Integer:
+            return None
+        out[int(k)] = out.get(int(k), 0) + c
+    return out
+
+
+def expansion(expr, order: int) -> dict | None:
+    """{k: c_k} for k <= ``order`` with ``expr`` = sum_k c_k epsilon^k + O(epsilon^(order + 1)):
+    ``laurent_coefficients`` of ``expr``, or of sympy's ``series`` of it where it is no
+    Laurent polynomial (a sine of an angle that grows); None where neither has that form."""
+    c = laurent_coefficients(expr)
+    if c is None:
+        c = laurent_coefficients(sp.series(expr, EPSILON, 0, order + 1).removeO())
+    return None if c is None else {k: v for k, v in c.items() if k <= order}
+
+
+def limit(expr):
+    """lim (epsilon -> 0+) of ``expr``: the epsilon^0 coefficient of its ``expansion`` if
+    the negative powers' vanish (sympy's ``limit`` took up to a second an entry), else
+    sympy's ``limit``."""
+    c = expansion(expr, 0)
+    if c is None or not all(is_zero(v) for k, v in c.items() if k < 0):
+        return sp.limit(expr, EPSILON, 0)
+    return c.get(0, sp.S.Zero)
+
+
 def leading_order(expr, max_order: int = 4):
     """The lowest power p of epsilon in ``expr`` (None where expr -> 0 identically): the
     first p at which lim expr / epsilon^p is not ``is_zero`` (nonzero at a point, mostly,
-    rather than simplified)."""
+    rather than simplified), that is the lowest k <= p in expr's ``expansion`` to epsilon^p
+    whose coefficient is not ``is_zero`` (p = 0 for a negative k: the limit is infinite);
+    sympy's limits where expr has no such expansion."""
     if is_zero(expr):
         return None
-    for p in range(0, max_order + 1):
-        if not is_zero(sp.limit(expr / EPSILON ** p, EPSILON, 0)):
-            return p
+    laurent = laurent_coefficients(expr)
+    if laurent is not None:  # every power at once
+        powers = [k for k, v in laurent.items() if k <= max_order and not is_zero(v)]
+        if powers:
+            return max(min(powers), 0)
+    else:
+        for p in range(0, max_order + 1):
+            c = expansion(expr, p)
+            if c is None:
+                if not is_zero(sp.limit(expr / EPSILON ** p, EPSILON, 0)):
+                    return p
+            elif any(not is_zero(v) for v in c.values()):
+                return p
     raise ArithmeticError(f"no nonzero term up to epsilon^{max_order} in {expr}")
 
 
@@ -345,7 +389,7 @@ def convergence_order(system: System, family: str) -> int:
     orders = []
     for v in parts.values():
         for a in v:
-            p = leading_order(a - sp.limit(a, EPSILON, 0))
+            p = leading_order(a - limit(a))
             if p is not None:
                 orders.append(p)
     return min(orders)
