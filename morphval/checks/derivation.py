@@ -229,8 +229,10 @@ def dimensionless_differences(system: System) -> dict[str, sp.Matrix]:
     d, k, to_params, qn, qnd, terms, gamma = dimensionless_substitution(system)
     p = system.Params.symbols()
     assumed = system.dimensionless_assumptions(p)  # e.g. the arms' point-mass second link
-    if assumed:
-        d = stored(Lagrangian(d.q, d.qd, d.T.subs(assumed), d.V.subs(assumed), d.B))
+    M = d.mass_matrix
+    if assumed:  # derived anew, M as the Hessian comes (the proofs need no simplify of it)
+        d = Lagrangian(d.q, d.qd, d.T.subs(assumed), d.V.subs(assumed), d.B)
+        M = d.unsimplified_mass_matrix
     e = system.equations("dimensionless", symbolic=True)
     E = sp.diag(*terms["E"])
     S_inv = sp.diag(*[1 / s for s in terms["S"]])
@@ -238,7 +240,7 @@ def dimensionless_differences(system: System) -> dict[str, sp.Matrix]:
     Gn = e.gravity(qn).subs(to_params)
     Cn = (e.bias(qn, qnd) - e.gravity(qn)).subs(to_params)
     Bn = e.input_matrix().subs(to_params)
-    return {"M": Mn - E * d.mass_matrix * S_inv,
+    return {"M": Mn - E * M * S_inv,
             "Cqd": Cn - gamma ** 2 * E * (damped_bias(d) - d.gravity),
             "G": Gn - gamma ** 2 * E * d.gravity,
             "B": Bn * sp.diag(*terms["s_u"]) - gamma ** 2 * E * d.B}
