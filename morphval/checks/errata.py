@@ -117,7 +117,7 @@ def _limit_coriolis(name: str, family: str, printed_rows, correct_rows):
     """A printed morphed C against the limit of the dimensionless C q'."""
     system = SYSTEMS[name]()
     parts, q, qd = dv._in_target_coordinates(system, family)
-    lim = parts["Cqd"].applyfunc(lambda a: sp.limit(a, dv.EPSILON, 0))
+    lim = parts["Cqd"].applyfunc(dv.limit)
     qdv = sp.Matrix(qd)
     printed, correct = printed_rows(q, qd), correct_rows(q, qd)
     return _holds(sp.Matrix(printed) * qdv - lim), _holds(sp.Matrix(correct) * qdv - lim)
