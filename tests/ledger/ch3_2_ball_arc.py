@@ -30,7 +30,7 @@ e_r = r_ds/R
 e_t = -k.cross(e_r)
 v_d = (thd*k).cross(r_do)
 v_c = Matrix([xcd_p, ycd_p, 0])
-thBAd_der = sp.simplify(-((v_c - v_d).dot(e_t))/R0)      # 3.2.13
+thBAd_der = -((v_c - v_d).dot(e_t))/R0      # 3.2.13
 thBAd = -phd*(R+R0)/R0 + thd                        # 3.2.14
 thBAdd = -phdd*(R+R0)/R0 + thdd                     # 3.2.15
 thBA = -ph*(R+R0)/R0 + th                           # 3.2.16
@@ -39,23 +39,33 @@ chk('3.2.15', thBAdd - D(thBAd))
 chk('3.2.16', D(thBA) - thBAd)
 # rolling-without-slip sanity: contact-point velocity of the ball equals that of the arc
 v_ball_contact = v_c + (thBAd*k).cross(-R0*e_r)
-chk('rolling check: 3.2.14 gives zero slip', (v_ball_contact - v_d).applyfunc(sp.simplify))
+chk('rolling check: 3.2.14 gives zero slip', v_ball_contact - v_d)
 
 chk('3.2.1/3.2.2 (ball centre = r_s/o + (R+R_o) e_r)', Matrix([xc, yc, 0]) - (r_so + (R+R0)*e_r))
 Fv = Ff_*e_t + N_*e_r + Matrix([0, -m*g, 0]) - m*Matrix([xcdd_p, ycdd_p, 0])
 chk('3.2.7 (Newton X with F_f along e_t, N along e_r)', (Ff_*cos(ph-th) + N_*sin(ph-th) - m*xcdd_p) - Fv[0])
 chk('3.2.8 (Newton Y)', (-m*g - Ff_*sin(ph-th) + N_*cos(ph-th) - m*ycdd_p) - Fv[1])
 # ---- Newton-Euler 3.2.7-3.2.9, 3.2.17-3.2.20
-sol = sp.solve([Ff_*cos(ph-th) + N_*sin(ph-th) - m*xcdd_p,             # 3.2.7
-                -m*g - Ff_*sin(ph-th) + N_*cos(ph-th) - m*ycdd_p], [Ff_, N_])  # 3.2.8
-Ff, N = sp.simplify(sol[Ff_]), sp.simplify(sol[N_])
+A, b = sp.linear_eq_to_matrix([Ff_*cos(ph-th) + N_*sin(ph-th) - m*xcdd_p,             # 3.2.7
+                               -m*g - Ff_*sin(ph-th) + N_*cos(ph-th) - m*ycdd_p], [Ff_, N_])  # 3.2.8
+sol = A.adjugate()*b/A.det()   # Cramer's rule: [F_f, N]
+psi = symbols('psi')   # e_r's angle phi - theta
+def in_contact_angle(e):
+    """e rewritten exactly through the contact angle psi: sin(psi)**2 + cos(psi)**2 = 1 (the
+    determinant of 3.2.7-3.2.8), theta = phi - psi, the sines and cosines expanded, cos(psi)**2
+    = 1 - sin(psi)**2, psi = phi - theta. It gives the contact forces' short form (sympy's
+    simplify's, in a fortieth of its time) and Lagrange's M's (the terms 3.2.41 prints)."""
+    e = e.xreplace({sin(ph-th)**2 + cos(ph-th)**2: 1}).subs(th, ph - psi)
+    e = sp.expand(sp.expand(sp.expand_trig(e)).subs(cos(psi)**2, 1 - sin(psi)**2))
+    return sp.factor_terms(e.subs(psi, ph - th))
+Ff, N = sol.applyfunc(in_contact_angle)
 ball_printed = -R0*Ff - JB*thBAdd            # 3.2.9 as printed:  -R_o F_f = J_B thBAdd
 ball_fixed = R0*Ff - JB*thBAdd               # with   +R_o F_f = J_B thBAdd  (moment of F_f e_t applied at -R_o e_r)
 # direct moment of the friction force about the ball centre (z-component)
 Fvec = Ff_*Matrix([cos(ph-th), -sin(ph-th), 0])   # direction used in 3.2.7-3.2.8
 Nvec = N_*Matrix([sin(ph-th), cos(ph-th), 0])
 mom = ((-R0*e_r).cross(Fvec + Nvec))[2]
-chk('3.2.9 (moment of contact forces about ball centre = -R_o F_f ?)', sp.simplify(mom - (-R0*Ff_)),
+chk('3.2.9 (moment of contact forces about ball centre = -R_o F_f ?)', mom - (-R0*Ff_),
     note='moment actually = +R_o F_f', erratum='3.2.9')
 p17 = ((-m*R0**2 - R*R0*m - JB + (R-H)*R0*m*cos(ph))*thdd + (R*R0*m + R0**2*m + JB*(R/R0 + 1))*phdd
        - (R0*m*(R-H)*sin(ph))*thd**2 - g*sin(ph-th)*R0*m)
@@ -68,7 +78,7 @@ chk('3.2.18 (= 3.2.17*(R+R_o)/R_o)', p18 - p17*(R+R0)/R0)
 lhs19 = -(R-H)*N_*sin(ph) + Ff_*(R - (R-H)*cos(ph)) + g*ma*la*sin(th) + tau    # = Jarc thdd  (3.2.19)
 # check the moment of the ball's contact forces on the arc about o
 mom_arc = (r_do.cross(-(Fvec + Nvec)))[2]
-chk('3.2.19 (moment of -N e_r - F_f e_t at contact about o)', sp.simplify(mom_arc - (lhs19 - g*ma*la*sin(th) - tau)))
+chk('3.2.19 (moment of -N e_r - F_f e_t at contact about o)', mom_arc - (lhs19 - g*ma*la*sin(th) - tau))
 p20 = ((-2*(R+R0)*(R-H)*m*cos(ph) + Ja + (2*R**2 - 2*H*R + 2*R*R0 + R0**2 + H**2)*m + JB)*thdd
        - (R+R0)*(m*R0 + R*m + JB/R0 - (R-H)*m*cos(ph))*phdd
        + (2*(R+R0)*m*(R-H)*sin(ph))*phd*thd - (R+R0)*m*(R-H)*sin(ph)*phd**2
@@ -89,7 +99,7 @@ p27 = 1/(2*R0**2)*(2*m*thd*R0**2*(phd-thd)*(R+R0)*(R-H)*cos(ph) + Ja*R0**2*thd**
                    + (-2*R*H + 2*R**2 + H**2)*m*thd**2*R0**2 - 2*phd*(JB + m*R**2)*thd*R0**2
                    + 2*R*phd*JB*(phd-thd)*R0)
 chk('3.2.27', p27 - T)
-E = lagrange(T, V, q, qd, qdd)     # E[0] = tau_BA, E[1] = 0
+E = lagrange(T, V, q, qd, qdd, tidy=in_contact_angle)   # E[0] = tau_BA, E[1] = 0 (3.2.41 prints M)
 p29 = (-(R+R0)*(m*R0 + R*m + JB/R0 - (R-H)*m*cos(ph))*thdd + (R+R0)**2*(m + JB/R0**2)*phdd
        - (R+R0)*m*(R-H)*sin(ph)*thd**2 - (R+R0)*g*sin(ph-th)*m)
 p30 = p20   # printed 3.2.30 is character-for-character the same expression as 3.2.20
@@ -200,11 +210,16 @@ chk('3.3.4 row 1 + (k7+1)phi^2/2 sin(theta)', G34[0] + (k7+1)*ph**2/2*sin(th) - 
 
 # ---- limit R -> oo with rho = (k7+1) phi fixed: 3.3.6-3.3.9
 rho, rhop, rhopp = symbols("rho rho' rho''")
-K = symbols('K', positive=True)  # K = k7
 lim_sub = {ph: rho/(k7+1), php: rhop/(k7+1), phpp: rhopp/(k7+1)}
+u = symbols('u', positive=True)   # 1/(k7+1), -> 0 as k7 -> oo
 def lim(e):
-    e = sp.expand(sp.sympify(e).subs(lim_sub))
-    return sp.simplify(sp.limit(e, k7, sp.oo))
+    """The limit k7 -> oo of e with rho fixed: in u = 1/(k7+1) -> 0+, e's Laurent series'
+    u**0 term (exact; sympy's limit took ten times as long); a pole left is no limit."""
+    e = sp.expand(sp.sympify(e).subs(lim_sub).subs(k7, 1/u - 1))
+    s = sp.series(e, u, 0, 1).removeO()
+    if s.has(u):
+        raise ValueError(f"no finite limit as k7 -> oo: {s}")
+    return s
 # limit of the approximated equations (what 3.3 does)
 E_app = (M45*qpp_v + C47*qp_v + G48 - t49).applyfunc(approx)
 E_lim_app = E_app.applyfunc(lim)
