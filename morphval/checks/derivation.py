@@ -47,11 +47,12 @@ def _stored_term(name: str):
 class StoredLagrangian(Lagrangian):
     """A ``Lagrangian`` whose M, G, C and C q' + G are each read from the on-disk cache
     (``morphval.cache``, keyed by q, q', T, V, B and the damping) when first asked for, or
-    derived and stored there: one derivation for every process. M is the Hessian of T as
-    it comes (``unsimplified_mass_matrix``): the checks prove identities of its values,
-    which need no short form (sympy's simplify of it took most of a derivation's time)."""
+    derived and stored there: one derivation for every process. M is the simplified one:
+    a described system's equations are evaluated from it (``mechanism.system``), and the
+    Hessian as it comes rounds differently (the report's cross-check errors and the
+    cranes' LQR gains moved in their last digits)."""
 
-    mass_matrix = _stored_term("unsimplified_mass_matrix")
+    mass_matrix = _stored_term("mass_matrix")
     gravity = _stored_term("gravity")
     coriolis_matrix = _stored_term("coriolis_matrix")
     bias = _stored_term("bias")
